@@ -1,0 +1,198 @@
+"""Typed defaults and TOML case files (pydantic over stdlib tomllib).
+
+Unknown keys, wrong types and out-of-range values fail at load time with a one-line message
+naming the key (:class:`ConfigError`). Degrees appear only at this boundary (``*_deg`` keys);
+everything downstream is SI with radians.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib  # type: ignore[no-redef]
+
+
+class ConfigError(ValueError):
+    """Bad user input: the message is one line naming the offending key, file or value."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=False, validate_default=True)
+
+
+PosFloat = Annotated[float, Field(gt=0)]
+NonNegFloat = Annotated[float, Field(ge=0)]
+
+
+class Body(_Strict):
+    shape: str = "naca0012"
+    n_panels: Annotated[int, Field(ge=8)] = 40
+    chord: PosFloat = 1.0
+    ref_c: float | None = None      # reference point on the chord (x / c); default 0.25, 0.5 cylinder
+    lifting: bool | None = None     # default: False for a cylinder, True otherwise
+
+    @field_validator("n_panels")
+    @classmethod
+    def _even(cls, v: int) -> int:
+        if v % 2:
+            raise ValueError(f"must be even (got {v})")
+        return v
+
+    @field_validator("shape")
+    @classmethod
+    def _shape(cls, v: str) -> str:
+        s = v.strip()
+        if s.lower() == "cylinder" or re.fullmatch(r"(?i)naca\s*\d{4}", s):
+            return s
+        if s.lower().endswith(".dat"):
+            return s
+        raise ValueError(f"expected 'nacaXXXX', 'cylinder' or a path to a .dat file, got {v!r}")
+
+    @property
+    def is_cylinder(self) -> bool:
+        return self.shape.strip().lower() == "cylinder"
+
+    @property
+    def ref(self) -> float:
+        return self.ref_c if self.ref_c is not None else (0.5 if self.is_cylinder else 0.25)
+
+    @property
+    def is_lifting(self) -> bool:
+        return self.lifting if self.lifting is not None else not self.is_cylinder
+
+
+class Surge(_Strict):
+    kind: Literal["surge"]
+    speed: PosFloat = 1.0
+    amplitude: NonNegFloat = 0.0
+    frequency_hz: NonNegFloat = 0.0
+
+    @model_validator(mode="after")
+    def _no_reversal(self):
+        if self.amplitude >= 1.0:
+            raise ValueError("amplitude must be < 1 (the speed would reverse)")
+        return self
+
+
+class Plunge(_Strict):
+    kind: Literal["plunge"]
+    speed: PosFloat = 1.0
+    amplitude_c: NonNegFloat = 0.1
+    reduced_frequency: NonNegFloat = 1.5
+
+
+class Pitch(_Strict):
+    kind: Literal["pitch"]
+    speed: PosFloat = 1.0
+    mean_deg: Annotated[float, Field(ge=-30, le=30)] = 0.0
+    amplitude_deg: Annotated[float, Field(ge=0, le=30)] = 2.0
+    reduced_frequency: NonNegFloat = 0.5
+    pivot_c: Annotated[float, Field(ge=-1, le=2)] = 0.25
+
+
+class Impulsive(_Strict):
+    kind: Literal["impulsive"]
+    speed: PosFloat = 1.0
+    alpha_deg: Annotated[float, Field(ge=-30, le=30)] = 5.0
+
+
+Motion = Annotated[Surge | Plunge | Pitch | Impulsive, Field(discriminator="kind")]
+
+
+class Solver(_Strict):
+    dt: PosFloat = 0.01
+    t_end: PosFloat = 1.0
+    core_c: Annotated[float, Field(gt=0, le=1)] = 0.02   # Krasny blob radius / chord
+    rho: PosFloat = 1000.0                                # water [kg/m^3]
+    u_ref: PosFloat | None = None                         # default: the motion's speed
+    tol: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-10
+    max_iter: Annotated[int, Field(ge=1, le=1000)] = 50
+    max_steps: Annotated[int, Field(ge=1)] = 2_000_000
+
+
+class Output(_Strict):
+    every: Annotated[int, Field(ge=1)] = 1               # record every n-th step
+
+
+class Case(_Strict):
+    body: Body = Body()
+    motion: Motion = Field(default_factory=lambda: Impulsive(kind="impulsive"))
+    solver: Solver = Solver()
+    output: Output = Output()
+
+    @model_validator(mode="after")
+    def _steps(self):
+        n = self.solver.t_end / self.solver.dt
+        if n > self.solver.max_steps:
+            raise ValueError(f"solver: t_end / dt = {n:.0f} steps exceeds max_steps")
+        return self
+
+    @property
+    def u_ref(self) -> float:
+        return self.solver.u_ref if self.solver.u_ref is not None else self.motion.speed
+
+
+# --------------------------------------------------------------------------------------------
+def _format(exc: ValidationError, source: str) -> str:
+    err = exc.errors()[0]
+    loc = [str(p) for p in err["loc"] if not (isinstance(p, str) and p in _KINDS)]
+    key = ".".join(loc) if loc else "(top level)"
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif err["type"] == "union_tag_invalid":
+        msg = f"kind must be one of {sorted(_KINDS)}"
+    elif err["type"] == "union_tag_not_found":
+        msg = "missing 'kind'"
+    msg = msg.replace("Value error, ", "")
+    inp = err.get("input")
+    shown = "" if isinstance(inp, dict) or err["type"] == "missing" else f" (got {inp!r})"
+    return f"{source}: {key}: {msg}{shown}"
+
+
+_KINDS = {"surge", "plunge", "pitch", "impulsive"}
+
+
+def parse_case(data: dict[str, Any], source: str = "case") -> Case:
+    """Validate a case dictionary (as read from TOML)."""
+    try:
+        return Case.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(_format(exc, source)) from None
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file, raising ConfigError (one line) if missing or malformed."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a TOML case file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: malformed TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read: {exc}") from None
+
+
+def load_case(path: str | Path) -> Case:
+    """Load and validate a case file. Relative ``.dat`` shape paths are resolved against the
+    case file's folder."""
+    data = load_toml(path)
+    body = data.get("body")
+    if isinstance(body, dict) and isinstance(body.get("shape"), str):
+        shp = body["shape"]
+        if shp.lower().endswith(".dat") and not Path(shp).is_absolute():
+            cand = Path(path).parent / shp
+            if cand.exists():
+                body["shape"] = str(cand)
+    return parse_case(data, str(path))

@@ -1,0 +1,294 @@
+"""Body contours in the body frame and the panels built on them.
+
+Body frame (see docs/conventions.md): x along the chord from the leading edge (x = 0) to the
+trailing edge (x = c), y to the left of x (upper surface y > 0). Every contour is normalised
+to one panel ordering: node 0 is the trailing edge, the nodes run along the lower surface to
+the leading edge and back along the upper surface to the trailing edge, i.e. *clockwise*.
+With that ordering the outward normal of panel j is the tangent rotated by +90 deg:
+``n = (-t_y, t_x)``.
+
+Only numpy here (core module).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+class GeometryError(ValueError):
+    """A contour that cannot be panelled (malformed file, degenerate or self-intersecting)."""
+
+
+# --------------------------------------------------------------------------------------------
+# Contours
+# --------------------------------------------------------------------------------------------
+def naca4_thickness(x: np.ndarray, t: float, closed_te: bool = True) -> np.ndarray:
+    """Half-thickness of a NACA 4-digit section, y_t / c at x / c.
+
+    Abbott & von Doenhoff, Theory of Wing Sections (1959), eq. 6.2; the closed-trailing-edge
+    variant replaces the last coefficient -0.1015 by -0.1036 so that y_t(1) = 0.
+    """
+    a4 = -0.1036 if closed_te else -0.1015
+    x = np.asarray(x, dtype=float)
+    return 5.0 * t * (0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 + a4 * x**4)
+
+
+def naca4(code: str, n_panels: int, chord: float = 1.0) -> np.ndarray:
+    """Closed NACA 4-digit contour with cosine spacing, ``n_panels + 1`` nodes, clockwise.
+
+    ``code`` is the four digits ("0012", "2412"); ``n_panels`` must be even so that the
+    leading edge is a node. Camber line: Abbott & von Doenhoff eq. 6.4 with thickness laid
+    normal to it.
+    """
+    if not re.fullmatch(r"\d{4}", code):
+        raise GeometryError(f"NACA code must be four digits, got {code!r}")
+    if n_panels < 8 or n_panels % 2:
+        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    m = int(code[0]) / 100.0
+    p = int(code[1]) / 10.0
+    t = int(code[2:]) / 100.0
+    if t <= 0.0:
+        raise GeometryError(f"NACA {code}: thickness must be positive")
+    nh = n_panels // 2
+    beta = np.linspace(0.0, np.pi, nh + 1)
+    x = 0.5 * (1.0 - np.cos(beta))  # 0 (LE) .. 1 (TE), cosine spacing
+    yt = naca4_thickness(x, t)
+    if m > 0.0 and 0.0 < p < 1.0:
+        yc = np.where(x < p, m / p**2 * (2 * p * x - x**2),
+                      m / (1 - p) ** 2 * ((1 - 2 * p) + 2 * p * x - x**2))
+        dyc = np.where(x < p, 2 * m / p**2 * (p - x), 2 * m / (1 - p) ** 2 * (p - x))
+    else:
+        yc = np.zeros_like(x)
+        dyc = np.zeros_like(x)
+    th = np.arctan(dyc)
+    xu, yu = x - yt * np.sin(th), yc + yt * np.cos(th)
+    xl, yl = x + yt * np.sin(th), yc - yt * np.cos(th)
+    # TE -> lower -> LE -> upper -> TE
+    xs = np.concatenate([xl[::-1], xu[1:]])
+    ys = np.concatenate([yl[::-1], yu[1:]])
+    ys[0] = ys[-1] = 0.5 * (ys[0] + ys[-1])
+    xs[0] = xs[-1] = 1.0
+    return chord * np.column_stack([xs, ys])
+
+
+def cylinder(n_panels: int, diameter: float = 1.0) -> np.ndarray:
+    """Circle of the given diameter with nodes on it, ``n_panels + 1`` nodes, clockwise.
+
+    The body frame puts the 'leading edge' (front stagnation point for motion toward -x) at
+    x = 0 and the rear point, node 0, at x = diameter, so the centre is at (diameter / 2, 0).
+    """
+    if n_panels < 8 or n_panels % 2:
+        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    r = 0.5 * diameter
+    ang = -np.linspace(0.0, 2.0 * np.pi, n_panels + 1)  # clockwise from the rear point
+    pts = np.column_stack([r + r * np.cos(ang), r * np.sin(ang)])
+    pts[-1] = pts[0]
+    return pts
+
+
+def read_selig(path: str | Path) -> np.ndarray:
+    """Read a Selig-format coordinate file (title line, then ``x y`` pairs TE->upper->LE->lower->TE).
+
+    Returns the raw closed point list in file order (last point repeated if the file leaves
+    the contour open). Raises GeometryError naming the file and the problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise GeometryError(f"{path}: cannot read ({exc.__class__.__name__}: {exc})") from None
+    lines = [ln.strip() for ln in text.splitlines()]
+    lines = [ln for ln in lines if ln]
+    if not lines:
+        raise GeometryError(f"{path}: empty file")
+    pts = []
+    for lineno, ln in enumerate(lines, start=1):
+        parts = ln.replace(",", " ").split()
+        try:
+            vals = [float(v) for v in parts]
+        except ValueError:
+            if lineno == 1:  # the title line
+                continue
+            raise GeometryError(f"{path}: line {lineno}: non-numeric coordinates {ln!r}") from None
+        if len(vals) != 2:
+            if lineno == 1:
+                continue
+            raise GeometryError(f"{path}: line {lineno}: expected two numbers, got {ln!r}")
+        pts.append(vals)
+    p = np.asarray(pts, dtype=float)
+    if len(p) < 8:
+        raise GeometryError(f"{path}: needs at least 8 points, found {len(p)}")
+    if not np.all(np.isfinite(p)):
+        raise GeometryError(f"{path}: non-finite coordinates")
+    if np.hypot(*(p[0] - p[-1])) > 1e-12 * np.ptp(p[:, 0]):
+        p = np.vstack([p, p[:1]])
+    return p
+
+
+def normalise_contour(points: np.ndarray, name: str = "contour") -> np.ndarray:
+    """Validate a closed point list and return it clockwise, starting at the trailing edge.
+
+    The trailing edge is the point farthest from the leading edge (the minimum-x point); the
+    contour is scaled so that the chord (LE to TE distance) is 1 and rotated so the chord is
+    along +x with the LE at the origin. Raises GeometryError for duplicated points, zero area
+    or self-intersection.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise GeometryError(f"{name}: points must be an (n, 2) array")
+    if np.hypot(*(p[0] - p[-1])) < 1e-12:
+        p = p[:-1]
+    n = len(p)
+    if n < 8:
+        raise GeometryError(f"{name}: needs at least 8 distinct points, found {n}")
+    seg = np.roll(p, -1, axis=0) - p
+    lens = np.hypot(seg[:, 0], seg[:, 1])
+    scale = max(np.ptp(p[:, 0]), np.ptp(p[:, 1]))
+    if scale <= 0 or np.any(lens <= 1e-12 * scale):
+        i = int(np.argmin(lens))
+        raise GeometryError(f"{name}: duplicated consecutive points at index {i}")
+    area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
+    if abs(area) <= 1e-9 * scale**2:
+        raise GeometryError(f"{name}: zero-area contour")
+    if _self_intersects(p):
+        raise GeometryError(f"{name}: self-intersecting contour")
+    if area > 0:  # counter-clockwise -> reverse to clockwise
+        p = p[::-1]
+    i_le = int(np.argmin(p[:, 0]))
+    d = np.hypot(p[:, 0] - p[i_le, 0], p[:, 1] - p[i_le, 1])
+    i_te = int(np.argmax(d))
+    p = np.roll(p, -i_te, axis=0)
+    le = p[int(np.argmax(np.hypot(*(p - p[0]).T)))]  # farthest from the TE
+    te = p[0]
+    chord_vec = te - le
+    c = np.hypot(*chord_vec)
+    ang = np.arctan2(chord_vec[1], chord_vec[0])
+    ca, sa = np.cos(-ang), np.sin(-ang)
+    q = (p - le) @ np.array([[ca, sa], [-sa, ca]]) / c
+    return np.vstack([q, q[:1]])
+
+
+def _self_intersects(p: np.ndarray) -> bool:
+    """True if any two non-adjacent edges of the closed polygon ``p`` (open list) cross."""
+    n = len(p)
+    a = p
+    b = np.roll(p, -1, axis=0)
+    for i in range(n):
+        j = np.arange(i + 2, n)
+        if i == 0:
+            j = j[j != n - 1]
+        if len(j) == 0:
+            continue
+        d1 = _cross(b[i] - a[i], a[j] - a[i])
+        d2 = _cross(b[i] - a[i], b[j] - a[i])
+        d3 = _cross(b[j] - a[j], a[i] - a[j])
+        d4 = _cross(b[j] - a[j], b[i] - a[j])
+        if np.any((d1 * d2 < 0) & (d3 * d4 < 0)):
+            return True
+    return False
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def dat_contour(path: str | Path, chord: float = 1.0) -> np.ndarray:
+    """A Selig ``.dat`` file as a normalised clockwise contour scaled to ``chord``."""
+    return chord * normalise_contour(read_selig(path), name=str(path))
+
+
+def resample_contour(nodes: np.ndarray, n_panels: int) -> np.ndarray:
+    """Re-panel a closed clockwise contour with cosine-like clustering at LE and TE.
+
+    Used for ``.dat`` shapes so that ``n_panels`` is honoured whatever the file's density:
+    a periodic cubic spline in arc length through the file points, sampled on each side with
+    cosine spacing between TE and LE.
+    """
+    from scipy.interpolate import CubicSpline  # scipy is allowed in the core
+
+    if n_panels < 8 or n_panels % 2:
+        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    p = np.asarray(nodes, dtype=float)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    spx = CubicSpline(s, p[:, 0], bc_type="periodic")
+    spy = CubicSpline(s, p[:, 1], bc_type="periodic")
+    i_le = int(np.argmin(p[:, 0]))
+    s_le = s[i_le]
+    nh = n_panels // 2
+    w = 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, nh + 1)))
+    s_new = np.concatenate([w * s_le, s_le + w[1:] * (s[-1] - s_le)])
+    out = np.column_stack([spx(s_new), spy(s_new)])
+    out[-1] = out[0]
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Panels
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Panels:
+    """Straight panels on a closed clockwise contour (any frame).
+
+    nodes   (N+1, 2) [m]  node 0 == node N (trailing edge)
+    mid     (N, 2)   [m]  panel centres (control points)
+    tangent (N, 2)   [-]  unit tangent in node order
+    normal  (N, 2)   [-]  unit outward normal, (-t_y, t_x)
+    length  (N,)     [m]
+    """
+
+    nodes: np.ndarray
+    mid: np.ndarray
+    tangent: np.ndarray
+    normal: np.ndarray
+    length: np.ndarray
+
+    @classmethod
+    def from_nodes(cls, nodes: np.ndarray) -> Panels:
+        nodes = np.ascontiguousarray(nodes, dtype=float)
+        d = nodes[1:] - nodes[:-1]
+        length = np.hypot(d[:, 0], d[:, 1])
+        t = d / length[:, None]
+        n = np.column_stack([-t[:, 1], t[:, 0]])
+        mid = 0.5 * (nodes[1:] + nodes[:-1])
+        return cls(nodes, mid, t, n, length)
+
+    @property
+    def n(self) -> int:
+        return len(self.length)
+
+    @property
+    def perimeter(self) -> float:
+        return float(self.length.sum())
+
+    @property
+    def i_le(self) -> int:
+        """Index of the leading-edge node (minimum body-frame x)."""
+        return int(np.argmin(self.nodes[:-1, 0]))
+
+    def area(self) -> float:
+        """Enclosed area [m^2] (positive; the contour is clockwise)."""
+        x, y = self.nodes[:, 0], self.nodes[:, 1]
+        return float(-0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+
+    def te_bisector(self) -> np.ndarray:
+        """Unit vector leaving the trailing edge along the bisector of its wedge."""
+        v = -self.tangent[0] + self.tangent[-1]
+        return v / np.hypot(*v)
+
+
+def make_contour(shape: str, n_panels: int, chord: float) -> np.ndarray:
+    """Body-frame contour for a case-file ``shape``: "nacaXXXX", "cylinder" or a .dat path."""
+    s = shape.strip()
+    if s.lower() == "cylinder":
+        return cylinder(n_panels, chord)
+    m = re.fullmatch(r"(?i)naca\s*(\d{4})", s)
+    if m:
+        return naca4(m.group(1), n_panels, chord)
+    if s.lower().endswith(".dat") or Path(s).exists():
+        return resample_contour(dat_contour(s, chord), n_panels)
+    raise GeometryError(
+        f"shape {shape!r}: expected 'nacaXXXX', 'cylinder' or a path to a Selig .dat file")

@@ -1,0 +1,49 @@
+"""Unsteady Bernoulli pressure on a moving body (the paper's Eq. 5) and loads by pressure
+integration. Core module (numpy only).
+
+Inertial frame, fluid at rest at infinity. At a surface point moving with velocity V_s (rigid
+motion plus deformation), with total flow velocity Q and potential phi followed along the
+point,
+
+    Cp = -|Q|^2 / U_ref^2 + 2 (V_s . Q) / U_ref^2 - (2 / U_ref^2) dphi/dt|_s      (Eq. 5)
+
+where V_s = V_0 + Omega x r + V_surf. dphi/dt|_s is the second-order backward difference of
+the potential at the same control point over the last three steps (paper, after Eq. 5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def dphi_dt(phi_hist: list[np.ndarray], dt: float) -> np.ndarray:
+    """Backward difference of the surface potential following the surface points.
+
+    ``phi_hist`` holds the latest values last. Second order (3 phi_k - 4 phi_k-1 + phi_k-2)
+    / 2 dt with three levels, first order with two, zero with one (the first instant after an
+    impulsive start, where dphi/dt is an impulse).
+    """
+    if len(phi_hist) >= 3:
+        return (3.0 * phi_hist[-1] - 4.0 * phi_hist[-2] + phi_hist[-3]) / (2.0 * dt)
+    if len(phi_hist) == 2:
+        return (phi_hist[-1] - phi_hist[-2]) / dt
+    return np.zeros_like(phi_hist[-1])
+
+
+def pressure_coefficient(q: np.ndarray, v_surface: np.ndarray, dphidt: np.ndarray,
+                         u_ref: float) -> np.ndarray:
+    """Cp at the control points by the paper's Eq. 5 (all vectors inertial)."""
+    q2 = np.einsum("ik,ik->i", q, q)
+    vq = np.einsum("ik,ik->i", v_surface, q)
+    return (-q2 + 2.0 * vq - 2.0 * dphidt) / u_ref**2
+
+
+def integrate_loads(cp: np.ndarray, normal: np.ndarray, length: np.ndarray, mid: np.ndarray,
+                    moment_point: np.ndarray) -> tuple[float, float, float]:
+    """Force and moment coefficients from Cp: c_x, c_y = -sum Cp n l / l_ref and
+    c_m = sum (r x f)_z / l_ref^2, returned *per unit reference length* (multiply by l_ref,
+    resp. l_ref^2, outside). Counter-clockwise moment positive."""
+    f = -(cp * length)[:, None] * normal
+    r = mid - moment_point
+    return float(f[:, 0].sum()), float(f[:, 1].sum()), float(np.sum(r[:, 0] * f[:, 1]
+                                                                     - r[:, 1] * f[:, 0]))

@@ -1,0 +1,145 @@
+"""A body in unsteady potential flow: place the body, solve the instant, compute the loads,
+shed and convect the wake. The :class:`Simulation` (simulation.py) owns the clock.
+
+One step reads like the paper's Fig. 2:
+
+1. :meth:`UnsteadyFlow.place`   body shape at t in the inertial frame, surface velocities
+2. :meth:`UnsteadyFlow.solve`   influence of the existing wake, Basu-Hancock iteration
+                                (wake-panel length and angle, Kutta quadratic), potentials,
+                                Eq. 5 pressures and loads
+3. :meth:`UnsteadyFlow.advance` convect the wake and shed the new vortex
+
+Core-level module: numpy / scipy / numba only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import Panels
+from .kinematics import Pose
+from .loads import dphi_dt, integrate_loads, pressure_coefficient
+from .panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
+from .wake import Wake, shed_and_convect
+
+
+def rotation(theta: float) -> np.ndarray:
+    """Rotation matrix body -> inertial for pitch ``theta`` (counter-clockwise positive)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass
+class StepResult:
+    """Everything one instant produced (inertial frame)."""
+
+    t: float
+    pose: Pose
+    panels: Panels          # inertial panels
+    v_cp: np.ndarray        # (N, 2) surface velocity at the control points [m/s]
+    sol: Instant
+    cp: np.ndarray          # (N,)
+    fx: float               # force per unit span [N/m], inertial x
+    fy: float
+    moment: float           # about the reference point, per unit span [N m / m], CCW +
+    gamma_wake: float       # wake panel + shed vortices [m^2/s]
+
+
+class UnsteadyFlow:
+    """The flow around one body.
+
+    contour    (N+1, 2) body-frame nodes (clockwise, node 0 at the TE; geometry.py)
+    ref_point  (2,) body-frame reference point (pose and moments refer to it) [m]
+    dt         time step [s]
+    core       Krasny blob radius of the free vortices [m]
+    lifting    False: no Kutta condition, no wake (pure potential flow, e.g. a cylinder)
+    u_ref      reference speed for Cp [m/s]
+    rho        fluid density [kg/m^3] (forces per unit span)
+    """
+
+    def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
+                 lifting: bool = True, u_ref: float = 1.0, rho: float = 1000.0,
+                 tol: float = 1e-10, max_iter: int = 50):
+        self.ref_point = np.asarray(ref_point, dtype=float)
+        self.dt = float(dt)
+        self.core = float(core)
+        self.lifting = bool(lifting)
+        self.u_ref = float(u_ref)
+        self.rho = float(rho)
+        self.tol = tol
+        self.max_iter = max_iter
+        self.wake = Wake()
+        self.gamma_bound = 0.0
+        self._phi_hist: list[np.ndarray] = []
+        self._guess_body: tuple[float, float] | None = None  # (Delta, angle in body frame)
+        self._last: StepResult | None = None
+        self.set_shape(contour)
+
+    # -- shape ----------------------------------------------------------------------------
+    def set_shape(self, contour: np.ndarray) -> None:
+        """Body-frame shape; influence matrices (and their LU) are rebuilt only when it
+        changes."""
+        contour = np.asarray(contour, dtype=float)
+        if getattr(self, "_contour", None) is not None and np.array_equal(contour, self._contour):
+            return
+        self._contour = contour.copy()
+        self.body_panels = Panels.from_nodes(contour)
+        self.mats: BodyMatrices = body_matrices(self.body_panels)
+
+    # -- phase 1 --------------------------------------------------------------------------
+    def place(self, pose: Pose, shape_velocity: np.ndarray | None = None) -> BodyInstant:
+        """On return: inertial panels of the current shape at ``pose`` and the velocity of every
+        control point and of the TE node (rigid motion + ``shape_velocity`` (N+1, 2), the
+        body-frame velocity of the nodes due to deformation)."""
+        R = rotation(pose.theta)
+        X0 = np.array([pose.x, pose.y])
+        nodes = X0 + (self._contour - self.ref_point) @ R.T
+        pan = Panels.from_nodes(nodes)
+        V0 = np.array([pose.u, pose.v])
+        rel = pan.mid - X0
+        v_cp = V0 + pose.omega * np.column_stack([-rel[:, 1], rel[:, 0]])
+        rel_te = nodes[0] - X0
+        v_te = V0 + pose.omega * np.array([-rel_te[1], rel_te[0]])
+        if shape_velocity is not None:
+            sv = np.asarray(shape_velocity) @ R.T
+            v_cp = v_cp + 0.5 * (sv[1:] + sv[:-1])
+            v_te = v_te + sv[0]
+        return BodyInstant(pan, v_cp, v_te, R)
+
+    # -- phase 2 --------------------------------------------------------------------------
+    def solve(self, t: float, pose: Pose, shape_velocity: np.ndarray | None = None) -> StepResult:
+        """On return: the N + 3 unknowns satisfy no penetration, Kelvin and the unsteady Kutta
+        condition; Cp by Eq. 5 and the loads per unit span are computed."""
+        body = self.place(pose, shape_velocity)
+        guess = None
+        if self._guess_body is not None:
+            guess = (self._guess_body[0], self._guess_body[1] + pose.theta)
+        sol = solve_instant(body, self.mats, self.wake.pos, self.wake.gamma, self.wake.beta,
+                            self.gamma_bound, self.dt, self.core, guess, self.lifting,
+                            self.tol, self.max_iter)
+        self._phi_hist = (self._phi_hist + [sol.phi])[-3:]
+        cp = pressure_coefficient(sol.q, body.v_cp, dphi_dt(self._phi_hist, self.dt), self.u_ref)
+        pan = body.panels
+        fx, fy, m = integrate_loads(cp, pan.normal, pan.length, pan.mid,
+                                    np.array([pose.x, pose.y]))
+        qref = 0.5 * self.rho * self.u_ref**2
+        res = StepResult(t, pose, pan, body.v_cp, sol, cp, qref * fx, qref * fy, qref * m,
+                         self.wake.circulation + sol.wake_panel_circulation)
+        self._last = res
+        return res
+
+    # -- phase 3 --------------------------------------------------------------------------
+    def advance(self) -> None:
+        """On return: the wake panel of the last solve is a free vortex, every free vortex has
+        moved with the local velocity, and Gamma_{k-1} is the last bound circulation; bound
+        plus wake circulation is unchanged."""
+        res = self._last
+        if res is None:
+            raise RuntimeError("advance() before solve()")
+        self.wake = shed_and_convect(res.panels, res.sol, self.wake, self.core, self.dt)
+        self.gamma_bound = res.sol.gamma_bound
+        if self.lifting:
+            self._guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)
+        self._last = None

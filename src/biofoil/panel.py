@@ -1,0 +1,409 @@
+"""Assemble and solve one instant of the unsteady panel method (the paper's Eqs. 1-4,
+Basu & Hancock 1978), and the steady Hess-Smith solve.
+
+Unknowns at step k: source strengths sigma_j (N), one uniform vortex density gamma on all
+panels (bound circulation Gamma_k = gamma P, P the perimeter, counter-clockwise positive), and
+the trailing-edge wake panel: length Delta_k, angle theta_k and uniform density gamma_w.
+
+* No penetration at the N panel centres (Eq. 1): normal velocity of all singularities equals
+  the normal velocity of the moving surface.
+* Kelvin: gamma_w Delta_k = Gamma_{k-1} - Gamma_k (bound + wake panel + shed vortices = 0).
+* Unsteady Kutta condition (Eq. 2), equal pressure on the two trailing-edge panels. With our
+  ordering (panel 0 on the lower surface at the TE, panel N-1 on the upper) and
+  counter-clockwise Gamma it reads  q_0^2 - q_{N-1}^2 = -2 (Gamma_k - Gamma_{k-1}) / dt,
+  q the tangential velocity relative to the surface (docs/conventions.md derives the sign;
+  the paper's Gamma is clockwise-positive). Because sigma is linear in gamma for a given
+  wake panel, the condition is a quadratic in gamma, solved exactly (the converged value of the
+  paper's inner iteration), taking the root continuous with the linearised solution.
+* Wake panel (Eqs. 3-4): tangent to the local flow relative to the trailing edge at its
+  midpoint, length = that speed times dt; found by fixed-point iteration, each iteration
+  re-solving the Kutta problem (the paper's double iteration, Fig. 2).
+
+Core module: numpy / scipy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lu_factor, lu_solve
+
+from .geometry import Panels
+from .singularities import (
+    TWO_PI,
+    blob_velocity,
+    panel_influence,
+    panels_velocity,
+    source_potential,
+    vortex_panel_velocity,
+)
+
+
+class SolverError(RuntimeError):
+    """An instant that cannot be solved or did not converge."""
+
+
+# --------------------------------------------------------------------------------------------
+# Body matrices: depend only on the body's shape (invariant under rigid motion)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BodyMatrices:
+    """Influence coefficients of the body on its own control points, in panel-local
+    components (normal / tangential), hence valid in any frame the body is moved to.
+
+    An        (N, N) normal velocity at i per unit sigma_j
+    lu        LU factors of An
+    At        (N, N) tangential velocity at i per unit sigma_j
+    Bn, Bt    (N,)   normal / tangential velocity at i per unit uniform gamma
+    anchor    (2,)   body-frame anchor point A = c_le + d n_le, off the body at distance
+                     d = P / 8 along the outward normal of the first upper panel (index i_le)
+    phi_src   (N,)   potential at A per unit sigma_j, plus the line integral of the velocity
+                     from A to the control point c_le (Gauss-Legendre), per unit sigma_j
+    phi_bound float  the same per unit uniform gamma (body-frame angles, docs/method.md)
+    path      (G, 2) body-frame Gauss points of the segment A -> c_le, and their weights
+    path_w    (G,)   times the segment vector, i.e. phi(c_le) - phi(A) = sum_g path_w_g . q_g
+    i_le      leading-edge node index (also the panel whose centre is c_le)
+    green_phi, green_qn  (N,) row means of (I/2 + D) and S in Green's third identity on the
+              surface, (I/2 + D) phi = S dphi/dn (D: doublet, S: source panel potentials);
+              fix the level of a single-valued surface potential (non-lifting bodies)
+    perimeter [m]
+    """
+
+    An: np.ndarray
+    lu: tuple
+    At: np.ndarray
+    Bn: np.ndarray
+    Bt: np.ndarray
+    anchor: np.ndarray
+    phi_src: np.ndarray
+    phi_bound: float
+    path: np.ndarray
+    path_w: np.ndarray
+    le_node: np.ndarray
+    green_phi: np.ndarray
+    green_qn: np.ndarray
+    i_le: int
+    perimeter: float
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
+
+
+def _angle_integral(a: np.ndarray, b: np.ndarray, anchor: np.ndarray) -> np.ndarray:
+    """Integral of the body-frame angle of (z(s) - anchor) along straight segments a->b
+    (Gauss-Legendre, 6 points), per segment: (S,)."""
+    s = 0.5 * (_GL_X + 1.0)
+    pts = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
+    d = pts - anchor
+    ang = np.arctan2(d[..., 1], d[..., 0])
+    length = np.hypot(*(b - a).T)
+    return 0.5 * length * (ang * _GL_W).sum(axis=1)
+
+
+def _subtended(nodes, points):
+    """(y l, x (x - l) + y^2) per point and panel: atan2 of it is the subtended angle."""
+    a = nodes[:-1]
+    d = nodes[1:] - a
+    l = np.hypot(d[:, 0], d[:, 1])
+    t = d / l[:, None]
+    rel = points[:, None, :] - a[None, :, :]
+    x = rel[..., 0] * t[:, 0] + rel[..., 1] * t[:, 1]
+    y = -rel[..., 0] * t[:, 1] + rel[..., 1] * t[:, 0]
+    return y * l, x * (x - l) + y * y
+
+
+def body_matrices(panels: Panels) -> BodyMatrices:
+    """Influence matrices of a body given in its *body frame* (LE node at minimum x)."""
+    n = panels.n
+    us, uv = panel_influence(panels.nodes, panels.mid, self_panels=np.arange(n))
+    nrm, tan = panels.normal, panels.tangent
+    An = np.einsum("ijk,ik->ij", us, nrm)
+    At = np.einsum("ijk,ik->ij", us, tan)
+    Bn = np.einsum("ijk,ik->i", uv, nrm)
+    Bt = np.einsum("ijk,ik->i", uv, tan)
+    i_le = panels.i_le
+    c_le = panels.mid[i_le]
+    anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
+    gx, gw = np.polynomial.legendre.leggauss(16)
+    seg = c_le - anchor
+    path = anchor + 0.5 * (gx[:, None] + 1.0) * seg
+    path_w = 0.5 * gw[:, None] * seg[None, :]
+    us_p, uv_p = panel_influence(panels.nodes, path)
+    phi_src = (source_potential(panels.nodes, anchor[None, :])[0]
+               + np.einsum("gjk,gk->j", us_p, path_w))
+    phi_bound = float(_angle_integral(panels.nodes[:-1], panels.nodes[1:], anchor).sum() / TWO_PI
+                      + np.einsum("gjk,gk->", uv_p, path_w))
+    S = source_potential(panels.nodes, panels.mid)
+    th = np.arctan2(*_subtended(panels.nodes, panels.mid))
+    np.fill_diagonal(th, 0.0)  # principal value on a straight panel
+    G = 0.5 * np.eye(n) - th / TWO_PI
+    return BodyMatrices(An, lu_factor(An), At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
+                        panels.nodes[i_le].copy(), G.mean(axis=0), S.mean(axis=0), i_le, panels.perimeter)
+
+
+# --------------------------------------------------------------------------------------------
+# One instant
+# --------------------------------------------------------------------------------------------
+@dataclass
+class BodyInstant:
+    """The body at one instant, inertial frame.
+
+    panels     inertial panels
+    v_cp       (N, 2) [m/s] velocity of each control point (rigid motion + deformation)
+    v_te       (2,)   [m/s] velocity of the trailing-edge node
+    rot        (2, 2) rotation body -> inertial (columns: body x, body y axes)
+    """
+
+    panels: Panels
+    v_cp: np.ndarray
+    v_te: np.ndarray
+    rot: np.ndarray
+
+
+@dataclass
+class Instant:
+    """Solution at one instant. On return the normal velocity residual is at machine
+    precision, the Kutta quadratic is satisfied, and gamma_wake_panel * delta ==
+    gamma_prev - gamma_bound (Kelvin)."""
+
+    sigma: np.ndarray        # (N,) [m/s]
+    gamma: float             # uniform bound vortex density [m/s]
+    gamma_bound: float       # Gamma_k = gamma P [m^2/s], counter-clockwise positive
+    q: np.ndarray            # (N, 2) [m/s] total (absolute) exterior velocity at control points
+    phi: np.ndarray          # (N,) [m^2/s] exterior potential at control points
+    beta: np.ndarray         # (M,) unwrapped body-frame angles of the free vortices (state)
+    te: np.ndarray           # (2,) trailing-edge node
+    delta: float             # wake panel length [m] (0 for non-lifting)
+    theta_w: float           # wake panel angle, inertial [rad]
+    gamma_w: float           # wake panel density [m/s]
+    iterations: int
+    residual_normal: float   # max |normal velocity error| / velocity scale
+    residual_kutta: float    # |Kutta equation| / q^2 scale
+    residual_wake: float     # last relative change of (Delta, theta) in the iteration
+
+    @property
+    def wake_panel(self) -> tuple[np.ndarray, np.ndarray]:
+        e = np.array([np.cos(self.theta_w), np.sin(self.theta_w)])
+        return self.te, self.te + self.delta * e
+
+    @property
+    def wake_panel_circulation(self) -> float:
+        return self.gamma_w * self.delta
+
+
+def unwrap_angles(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """Continue ``previous`` angles by the wrapped increments to ``raw`` (same length)."""
+    return previous + np.remainder(raw - previous + np.pi, TWO_PI) - np.pi
+
+
+def solve_instant(
+    body: BodyInstant,
+    mats: BodyMatrices,
+    vortex_pos: np.ndarray,
+    vortex_gamma: np.ndarray,
+    vortex_beta: np.ndarray,
+    gamma_prev: float,
+    dt: float,
+    core: float,
+    guess: tuple[float, float] | None,
+    lifting: bool = True,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+) -> Instant:
+    """Solve the N + 3 unknowns at one instant (paper Fig. 2).
+
+    ``vortex_*`` are the free (shed) vortices with their unwrapped body-frame angles from the
+    previous step (new ones carry NaN and are initialised here). ``gamma_prev`` is
+    Gamma_{k-1}. ``guess`` = (Delta, theta_w) to start the wake-panel iteration from
+    (None: trailing-edge bisector, length |v_te| dt).
+    """
+    pan = body.panels
+    nrm, tan = pan.normal, pan.tangent
+    P = mats.perimeter
+    F = blob_velocity(vortex_pos, vortex_gamma, core, pan.mid)  # free vortices at the cps
+    Fn = np.einsum("ik,ik->i", F, nrm)
+    Ft = np.einsum("ik,ik->i", F, tan)
+    Vn = np.einsum("ik,ik->i", body.v_cp, nrm)
+    Vt = np.einsum("ik,ik->i", body.v_cp, tan)
+    vscale = max(float(np.abs(body.v_cp).max()), float(np.abs(F).max(initial=0.0)), 1e-300)
+    te = pan.nodes[0].copy()
+
+    if not lifting:
+        sigma = lu_solve(mats.lu, Vn - Fn)
+        gamma, gamma_w, delta, theta_w = 0.0, 0.0, 0.0, 0.0
+        Cn = Ct = np.zeros(pan.n)
+        it, res_w, res_k = 0, 0.0, 0.0
+    else:
+        if guess is None:
+            e = body.rot @ _bisector_body(body)
+            delta = max(float(np.hypot(*body.v_te)) * dt, 1e-6 * P)
+            theta_w = float(np.arctan2(e[1], e[0]))
+        else:
+            delta, theta_w = guess
+        res_w = np.inf
+        for it in range(1, max_iter + 1):
+            e = np.array([np.cos(theta_w), np.sin(theta_w)])
+            b = te + delta * e
+            Cw = panel_influence(np.array([te, b]), pan.mid)[1][:, 0, :]  # unit wake panel
+            Cn = np.einsum("ik,ik->i", Cw, nrm)
+            Ct = np.einsum("ik,ik->i", Cw, tan)
+            # sigma = sa + gamma sb, tangential relative velocity q = qa + gamma qb
+            sa = lu_solve(mats.lu, Vn - Fn - (gamma_prev / delta) * Cn)
+            sb = lu_solve(mats.lu, -(mats.Bn - (P / delta) * Cn))
+            qa = mats.At @ sa + (gamma_prev / delta) * Ct + Ft - Vt
+            qb = mats.At @ sb + mats.Bt - (P / delta) * Ct
+            gamma = _kutta_root(qa[0], qb[0], qa[-1], qb[-1], P, gamma_prev, dt)
+            sigma = sa + gamma * sb
+            gamma_w = (gamma_prev - gamma * P) / delta
+            # velocity at the wake-panel midpoint (its own contribution is zero there)
+            mpt = (te + 0.5 * delta * e)[None, :]
+            qm = panels_velocity(pan.nodes, sigma, np.full(pan.n, gamma), mpt)[0]
+            qm += blob_velocity(vortex_pos, vortex_gamma, core, mpt)[0]
+            w = qm - body.v_te
+            d_new = float(np.hypot(*w)) * dt
+            th_new = float(np.arctan2(w[1], w[0]))
+            res_w = max(abs(d_new - delta) / delta,
+                        abs(np.remainder(th_new - theta_w + np.pi, TWO_PI) - np.pi))
+            if not np.isfinite(res_w):
+                raise SolverError("wake-panel iteration produced non-finite values")
+            if res_w <= tol:
+                break
+            delta, theta_w = d_new, th_new
+        else:
+            raise SolverError(
+                f"wake-panel iteration did not converge in {max_iter} iterations "
+                f"(last relative change {res_w:.2e})")
+        q0 = qa[0] + gamma * qb[0]
+        qN = qa[-1] + gamma * qb[-1]
+        res_k = abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
+            q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
+
+    # ---- velocities on the surface (exterior limit), in inertial components
+    Qn = mats.An @ sigma + gamma * mats.Bn + gamma_w * Cn + Fn
+    Qt = mats.At @ sigma + gamma * mats.Bt + gamma_w * Ct + Ft
+    res_n = float(np.abs(Qn - Vn).max()) / vscale
+    q = Qn[:, None] * nrm + Qt[:, None] * tan
+
+    # ---- surface potential: analytic at the anchor A off the body, the line integral of the
+    # velocity from A to the centre of panel i_le, then Q.t integrated round the surface
+    X0 = pan.nodes[mats.i_le] - body.rot @ body_le(mats)  # inertial origin of the body frame
+    anchor = X0 + body.rot @ mats.anchor
+    path = X0 + mats.path @ body.rot.T
+    path_w = mats.path_w @ body.rot.T
+    beta = _free_vortex_angles(vortex_pos, vortex_beta, anchor, body.rot)
+    phi_c = mats.phi_src @ sigma + gamma * mats.phi_bound
+    if len(vortex_gamma):
+        phi_c += float(vortex_gamma @ beta) / TWO_PI
+        phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path) * path_w))
+    if lifting and gamma_w != 0.0:
+        a_b = body.rot.T @ (te - anchor)
+        b_b = a_b + delta * (body.rot.T @ np.array([np.cos(theta_w), np.sin(theta_w)]))
+        phi_c += gamma_w * float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0]) / TWO_PI
+        phi_c += float(np.sum(vortex_panel_velocity(te, te + delta * np.array(
+            [np.cos(theta_w), np.sin(theta_w)]), gamma_w, path) * path_w))
+    phi = _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le)
+    if not lifting and len(vortex_gamma) == 0:
+        # single-valued exterior potential: Green's identity fixes its level (the discrete
+        # source field's potential carries an O(1/N) error that the integrated one does not)
+        phi += mats.green_qn @ Qn - mats.green_phi @ phi
+
+    return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
+                   it, res_n, res_k, res_w if lifting else 0.0)
+
+
+def body_le(mats: BodyMatrices) -> np.ndarray:
+    """Body-frame position of the leading-edge node (stored with the matrices)."""
+    return mats.le_node
+
+
+def _bisector_body(body: BodyInstant) -> np.ndarray:
+    return body.rot.T @ body.panels.te_bisector()
+
+
+def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
+    """Root of (qa0 + g qb0)^2 - (qaN + g qbN)^2 + 2 (g P - Gamma_prev) / dt = 0 that is
+    continuous with the linearised solution (stable form, Numerical Recipes 5.6)."""
+    a2 = qb0 * qb0 - qbN * qbN
+    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + 2.0 * P / dt
+    a0 = qa0 * qa0 - qaN * qaN - 2.0 * gamma_prev / dt
+    disc = a1 * a1 - 4.0 * a2 * a0
+    if disc < 0.0:
+        raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
+    qq = -0.5 * (a1 + np.copysign(np.sqrt(disc), a1))
+    if qq == 0.0:
+        return 0.0
+    return float(a0 / qq)
+
+
+def _free_vortex_angles(pos, beta_prev, anchor, rot) -> np.ndarray:
+    """Body-frame angles of (z_j - anchor), unwrapped against the previous step's values
+    (NaN for vortices new since then)."""
+    if len(pos) == 0:
+        return np.zeros(0)
+    d = (pos - anchor) @ rot  # body-frame components
+    raw = np.arctan2(d[:, 1], d[:, 0])
+    out = raw.copy()
+    ok = np.isfinite(beta_prev)
+    out[ok] = unwrap_angles(raw[ok], beta_prev[ok])
+    return out
+
+
+def _integrate_surface_potential(phi_c, Qt, length, i0) -> np.ndarray:
+    """Exterior potential at the panel centres from its value ``phi_c`` at the centre of panel
+    ``i0``, integrating the tangential velocity (midpoint rule on each half panel) both ways
+    round to the trailing edge."""
+    h = 0.5 * Qt * length
+    phi = np.empty_like(Qt)
+    up = h[i0:]
+    phi[i0:] = phi_c + 2.0 * np.cumsum(up) - up - up[0]
+    lo = h[:i0 + 1][::-1]
+    phi[:i0 + 1] = (phi_c - (2.0 * np.cumsum(lo) - lo - lo[0]))[::-1]
+    return phi
+
+
+# --------------------------------------------------------------------------------------------
+# Steady Hess-Smith
+# --------------------------------------------------------------------------------------------
+@dataclass
+class SteadySolution:
+    sigma: np.ndarray
+    gamma: float
+    qt: np.ndarray     # tangential velocity at the panel centres [m/s]
+    cp: np.ndarray     # 1 - (qt/U)^2
+    cl: float          # pressure-integrated lift coefficient (per chord)
+    cl_circulation: float  # -2 Gamma / (U c) (Kutta-Joukowski)
+    cm_le: float       # moment coefficient about the LE, nose-up positive
+
+
+def steady_solve(panels: Panels, alpha_rad: float, u_inf: float = 1.0) -> SteadySolution:
+    """Hess & Smith (1967) steady solve of a body in its body frame with freestream at angle
+    of attack ``alpha`` (flow (cos a, sin a) U): N source strengths + uniform vortex, Kutta
+    condition q_t,0 = -q_t,N-1 (equal speeds at the two trailing-edge panels)."""
+    n = panels.n
+    us, uv = panel_influence(panels.nodes, panels.mid, self_panels=np.arange(n))
+    nrm, tan = panels.normal, panels.tangent
+    An = np.einsum("ijk,ik->ij", us, nrm)
+    At = np.einsum("ijk,ik->ij", us, tan)
+    Bn = np.einsum("ijk,ik->i", uv, nrm)
+    Bt = np.einsum("ijk,ik->i", uv, tan)
+    uinf = u_inf * np.array([np.cos(alpha_rad), np.sin(alpha_rad)])
+    M = np.zeros((n + 1, n + 1))
+    rhs = np.zeros(n + 1)
+    M[:n, :n] = An
+    M[:n, n] = Bn
+    rhs[:n] = -nrm @ uinf
+    M[n, :n] = At[0] + At[-1]
+    M[n, n] = Bt[0] + Bt[-1]
+    rhs[n] = -(tan[0] + tan[-1]) @ uinf
+    x = np.linalg.solve(M, rhs)
+    sigma, gamma = x[:n], x[n]
+    qt = At @ sigma + gamma * Bt + tan @ uinf
+    cp = 1.0 - (qt / u_inf) ** 2
+    chord = float(np.ptp(panels.nodes[:, 0]))
+    f = -(cp * panels.length)[:, None] * nrm / chord  # force coefficient, body axes
+    lift_dir = np.array([-np.sin(alpha_rad), np.cos(alpha_rad)])
+    r = panels.mid - panels.nodes[panels.i_le]
+    cm = float(np.sum(r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]) / chord)
+    return SteadySolution(sigma, float(gamma), qt, cp, float(f.sum(0) @ lift_dir),
+                          float(-2.0 * gamma * panels.perimeter / (u_inf * chord)), -cm)

@@ -1,0 +1,193 @@
+"""Velocity and potential of the method's singularities: constant-strength source and vortex
+panels and desingularised point vortices.
+
+All kernels are pure functions of arrays. Signs (docs/conventions.md): counter-clockwise
+circulation is positive; a panel's local frame has x along its tangent t (node j -> j+1) and
+y along n = (-t_y, t_x). For a panel of length l and a point at local (x, y)
+
+    r1 = |(x, y)|,  r2 = |(x - l, y)|,  L = ln(r1 / r2),  Theta = atan2(y l, x (x - l) + y^2)
+
+(Theta is the angle the panel subtends at the point, theta2 - theta1 in Katz & Plotkin's
+notation). Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed. (2001), eqs. 10.17-10.18
+(constant source) and 10.39-10.40 (constant vortex), written with counter-clockwise-positive
+vortex strength:
+
+    source sigma:  u_l = sigma L / 2pi,        v_l = sigma Theta / 2pi
+    vortex gamma:  u_l = -gamma Theta / 2pi,   v_l = gamma L / 2pi
+    source potential: phi = sigma / 2pi [x ln r1 - (x - l) ln r2 - l + y Theta]
+
+At a panel's own centre the exterior (n-side) limit is used: Theta = pi, L = 0, so a source
+panel induces sigma/2 along n and a vortex panel -gamma/2 along t on its own outer face.
+
+Point vortices use the Krasny blob (J. Comput. Phys. 65, 1986):
+    (u, v) = Gamma (-(y - y_j), x - x_j) / (2 pi (r^2 + delta^2)).
+
+Each hot kernel has a NumPy reference (``*_np``) and a numba version; tests assert they agree.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+TWO_PI = 2.0 * np.pi
+_JIT = dict(cache=True, fastmath=True, error_model="numpy")
+
+
+# --------------------------------------------------------------------------------------------
+# Dense panel influence (body matrices)
+# --------------------------------------------------------------------------------------------
+def _local(nodes: np.ndarray, points: np.ndarray):
+    """Local coordinates of every point relative to every panel: arrays of shape (P, N)."""
+    a = nodes[:-1]
+    d = nodes[1:] - a
+    l = np.hypot(d[:, 0], d[:, 1])
+    t = d / l[:, None]
+    rel = points[:, None, :] - a[None, :, :]
+    x = rel[..., 0] * t[:, 0] + rel[..., 1] * t[:, 1]
+    y = -rel[..., 0] * t[:, 1] + rel[..., 1] * t[:, 0]
+    return x, y, l, t
+
+
+def panel_influence(nodes: np.ndarray, points: np.ndarray, self_panels: np.ndarray | None = None):
+    """Velocity at ``points`` (P, 2) induced by unit-strength source and vortex panels.
+
+    Returns ``(us, uv)``, each (P, N, 2): global velocity per unit sigma_j and per unit
+    gamma_j. ``self_panels`` (P,) gives, for points that are panel centres, the index of their
+    own panel (-1 otherwise); there the exterior limit is used.
+    """
+    x, y, l, t = _local(nodes, points)
+    n = np.column_stack([-t[:, 1], t[:, 0]])
+    r1sq = x * x + y * y
+    r2sq = (x - l) ** 2 + y * y
+    L = 0.5 * np.log(r1sq / r2sq)
+    th = np.arctan2(y * l, x * (x - l) + y * y)
+    if self_panels is not None:
+        p = np.nonzero(self_panels >= 0)[0]
+        L[p, self_panels[p]] = 0.0
+        th[p, self_panels[p]] = np.pi
+    L /= TWO_PI
+    th /= TWO_PI
+    us = L[..., None] * t[None] + th[..., None] * n[None]
+    uv = -th[..., None] * t[None] + L[..., None] * n[None]
+    return us, uv
+
+
+def source_potential(nodes: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Potential at ``points`` (P, 2) of unit-strength source panels: (P, N)."""
+    x, y, l, _ = _local(nodes, points)
+    r1sq = x * x + y * y
+    r2sq = (x - l) ** 2 + y * y
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = np.where(r1sq > 0, 0.5 * x * np.log(np.where(r1sq > 0, r1sq, 1.0)), 0.0)
+        t2 = np.where(r2sq > 0, 0.5 * (x - l) * np.log(np.where(r2sq > 0, r2sq, 1.0)), 0.0)
+    th = np.arctan2(y * l, x * (x - l) + y * y)
+    return (t1 - t2 - l + y * th) / TWO_PI
+
+
+# --------------------------------------------------------------------------------------------
+# Panels acting on many points (body-on-wake): NumPy reference and numba kernel
+# --------------------------------------------------------------------------------------------
+def panels_velocity_np(nodes, sigma, gamma, points):
+    """Velocity (P, 2) at off-body ``points`` from source panels ``sigma`` (N,) and a vortex
+    density ``gamma`` (N,) per panel. NumPy reference for :func:`panels_velocity`."""
+    if len(points) == 0:
+        return np.zeros((0, 2))
+    us, uv = panel_influence(nodes, points)
+    return np.einsum("pnk,n->pk", us, sigma) + np.einsum("pnk,n->pk", uv, gamma)
+
+
+@njit(parallel=True, **_JIT)
+def _panels_velocity_nb(nodes, sigma, gamma, points, out):
+    n = nodes.shape[0] - 1
+    p = points.shape[0]
+    for i in prange(p):
+        px = points[i, 0]
+        py = points[i, 1]
+        u = 0.0
+        v = 0.0
+        for j in range(n):
+            ax = nodes[j, 0]
+            ay = nodes[j, 1]
+            dx = nodes[j + 1, 0] - ax
+            dy = nodes[j + 1, 1] - ay
+            l = math.sqrt(dx * dx + dy * dy)
+            tx = dx / l
+            ty = dy / l
+            rx = px - ax
+            ry = py - ay
+            x = rx * tx + ry * ty
+            y = -rx * ty + ry * tx
+            r1sq = x * x + y * y
+            xm = x - l
+            r2sq = xm * xm + y * y
+            L = 0.5 * math.log(r1sq / r2sq)
+            th = math.atan2(y * l, x * xm + y * y)
+            ul = sigma[j] * L - gamma[j] * th
+            vl = sigma[j] * th + gamma[j] * L
+            u += ul * tx - vl * ty
+            v += ul * ty + vl * tx
+        out[i, 0] = u / (2.0 * math.pi)
+        out[i, 1] = v / (2.0 * math.pi)
+
+
+def panels_velocity(nodes, sigma, gamma, points):
+    """Velocity (P, 2) at off-body ``points`` from source panels and per-panel vortex density
+    (numba; see :func:`panels_velocity_np` for the reference and the formulas above)."""
+    out = np.empty((len(points), 2))
+    if len(points):
+        _panels_velocity_nb(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
+                            np.ascontiguousarray(gamma, float), np.ascontiguousarray(points),
+                            out)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Desingularised point vortices (wake-on-wake, wake-on-body)
+# --------------------------------------------------------------------------------------------
+def blob_velocity_np(src, strength, core, targets):
+    """Velocity (P, 2) at ``targets`` from Krasny blobs at ``src`` (M, 2) with circulations
+    ``strength`` (M,) and core radius ``core`` [m]. NumPy reference."""
+    if len(src) == 0 or len(targets) == 0:
+        return np.zeros((len(targets), 2))
+    dx = targets[:, None, 0] - src[None, :, 0]
+    dy = targets[:, None, 1] - src[None, :, 1]
+    w = strength[None, :] / (TWO_PI * (dx * dx + dy * dy + core * core))
+    return np.column_stack([-(w * dy).sum(axis=1), (w * dx).sum(axis=1)])
+
+
+@njit(parallel=True, **_JIT)
+def _blob_velocity_nb(src, strength, core2, targets, out):
+    m = src.shape[0]
+    for i in prange(targets.shape[0]):
+        tx = targets[i, 0]
+        ty = targets[i, 1]
+        u = 0.0
+        v = 0.0
+        for j in range(m):
+            dx = tx - src[j, 0]
+            dy = ty - src[j, 1]
+            w = strength[j] / (dx * dx + dy * dy + core2)
+            u -= w * dy
+            v += w * dx
+        out[i, 0] = u / (2.0 * math.pi)
+        out[i, 1] = v / (2.0 * math.pi)
+
+
+def blob_velocity(src, strength, core, targets):
+    """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; reference :func:`blob_velocity_np`)."""
+    out = np.zeros((len(targets), 2))
+    if len(src) and len(targets):
+        _blob_velocity_nb(np.ascontiguousarray(src), np.ascontiguousarray(strength, float),
+                          float(core) ** 2, np.ascontiguousarray(targets), out)
+    return out
+
+
+def vortex_panel_velocity(a, b, gamma, points):
+    """Velocity (P, 2) at ``points`` of one straight vortex panel from ``a`` to ``b`` with
+    uniform counter-clockwise density ``gamma`` (Katz & Plotkin eq. 10.39-10.40)."""
+    nodes = np.array([a, b], dtype=float)
+    _, uv = panel_influence(nodes, np.atleast_2d(points))
+    return gamma * uv[:, 0, :]
