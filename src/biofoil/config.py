@@ -8,15 +8,11 @@ everything downstream is SI with radians.
 from __future__ import annotations
 
 import re
+import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
-
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[no-redef]
 
 
 class ConfigError(ValueError):
@@ -35,7 +31,7 @@ class Body(_Strict):
     shape: str = "naca0012"
     n_panels: Annotated[int, Field(ge=8)] = 40
     chord: PosFloat = 1.0
-    ref_c: float | None = None      # reference point on the chord (x / c); default 0.25, 0.5 cylinder
+    ref_c: float | None = None      # reference point x / c; default 0.25 (cylinder 0.5)
     lifting: bool | None = None     # default: False for a cylinder, True otherwise
 
     @field_validator("n_panels")

@@ -91,7 +91,7 @@ def cylinder(n_panels: int, diameter: float = 1.0) -> np.ndarray:
 
 
 def read_selig(path: str | Path) -> np.ndarray:
-    """Read a Selig-format coordinate file (title line, then ``x y`` pairs TE->upper->LE->lower->TE).
+    """Read a Selig-format file: a title line, then ``x y`` pairs TE->upper->LE->lower->TE.
 
     Returns the raw closed point list in file order (last point repeated if the file leaves
     the contour open). Raises GeometryError naming the file and the problem.

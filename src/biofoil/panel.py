@@ -139,7 +139,8 @@ def body_matrices(panels: Panels) -> BodyMatrices:
     np.fill_diagonal(th, 0.0)  # principal value on a straight panel
     G = 0.5 * np.eye(n) - th / TWO_PI
     return BodyMatrices(An, lu_factor(An), At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
-                        panels.nodes[i_le].copy(), G.mean(axis=0), S.mean(axis=0), i_le, panels.perimeter)
+                        panels.nodes[i_le].copy(), G.mean(axis=0), S.mean(axis=0), i_le,
+                        panels.perimeter)
 
 
 # --------------------------------------------------------------------------------------------
@@ -242,7 +243,10 @@ def solve_instant(
         else:
             delta, theta_w = guess
         res_w = np.inf
-        for it in range(1, max_iter + 1):
+        dref = max(delta, 1e-12)
+        r_old = None
+        relax = 1.0
+        for it in range(1, max_iter + 1):  # noqa: B007 (it is reported)
             e = np.array([np.cos(theta_w), np.sin(theta_w)])
             b = te + delta * e
             Cw = panel_influence(np.array([te, b]), pan.mid)[1][:, 0, :]  # unit wake panel
@@ -263,13 +267,23 @@ def solve_instant(
             w = qm - body.v_te
             d_new = float(np.hypot(*w)) * dt
             th_new = float(np.arctan2(w[1], w[0]))
-            res_w = max(abs(d_new - delta) / delta,
-                        abs(np.remainder(th_new - theta_w + np.pi, TWO_PI) - np.pi))
+            # residual of the fixed point (Delta / Delta_ref, theta)
+            r = np.array([(d_new - delta) / dref,
+                          np.remainder(th_new - theta_w + np.pi, TWO_PI) - np.pi])
+            res_w = float(np.abs(r).max())
             if not np.isfinite(res_w):
                 raise SolverError("wake-panel iteration produced non-finite values")
             if res_w <= tol:
                 break
-            delta, theta_w = d_new, th_new
+            # Aitken-relaxed fixed-point update (Irons & Tuck 1969)
+            if r_old is not None:
+                dr = r - r_old
+                den = float(dr @ dr)
+                if den > 0.0:
+                    relax = float(np.clip(-relax * (r_old @ dr) / den, 0.05, 1.0))
+            r_old = r
+            delta = max(delta + relax * r[0] * dref, 1e-3 * dref)
+            theta_w = theta_w + relax * r[1]
         else:
             raise SolverError(
                 f"wake-panel iteration did not converge in {max_iter} iterations "
@@ -322,8 +336,9 @@ def _bisector_body(body: BodyInstant) -> np.ndarray:
 
 
 def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
-    """Root of (qa0 + g qb0)^2 - (qaN + g qbN)^2 + 2 (g P - Gamma_prev) / dt = 0 that is
-    continuous with the linearised solution (stable form, Numerical Recipes 5.6)."""
+    """Root of (qa0 + g qb0)^2 - (qaN + g qbN)^2 + 2 (g P - Gamma_prev) / dt = 0 nearest to the
+    previous bound-vortex density Gamma_prev / P (continuity in time; the other root is the
+    spurious one). Stable form of the quadratic formula (Numerical Recipes 5.6)."""
     a2 = qb0 * qb0 - qbN * qbN
     a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + 2.0 * P / dt
     a0 = qa0 * qa0 - qaN * qaN - 2.0 * gamma_prev / dt
@@ -333,7 +348,9 @@ def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
     qq = -0.5 * (a1 + np.copysign(np.sqrt(disc), a1))
     if qq == 0.0:
         return 0.0
-    return float(a0 / qq)
+    roots = [a0 / qq] + ([qq / a2] if a2 != 0.0 else [])
+    g_prev = gamma_prev / P
+    return float(min(roots, key=lambda g: abs(g - g_prev)))
 
 
 def _free_vortex_angles(pos, beta_prev, anchor, rot) -> np.ndarray:

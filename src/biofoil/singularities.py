@@ -177,7 +177,7 @@ def _blob_velocity_nb(src, strength, core2, targets, out):
 
 
 def blob_velocity(src, strength, core, targets):
-    """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; reference :func:`blob_velocity_np`)."""
+    """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; see :func:`blob_velocity_np`)."""
     out = np.zeros((len(targets), 2))
     if len(src) and len(targets):
         _blob_velocity_nb(np.ascontiguousarray(src), np.ascontiguousarray(strength, float),

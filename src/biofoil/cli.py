@@ -1,0 +1,155 @@
+"""`biofoil ...`: parse -> config -> call the library -> write outputs.
+
+Bad input: one line on stderr naming the key or file, exit code 2, no traceback. A run that
+diverges: one line with the step, the time and the cause, exit code 3, and the partial record
+is still written.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import typer
+
+from . import __version__
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="2-D unsteady panel method for a biomimetic underwater vehicle.")
+
+
+def _fail(msg: str, code: int = 2) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(code)
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"biofoil {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")):
+    """biofoil command line."""
+
+
+def _check_writable(path: Path) -> None:
+    parent = path.resolve().parent
+    if parent.exists() and not parent.is_dir():
+        _fail(f"{path}: parent {parent} is not a directory")
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    import os
+
+    if not os.access(probe, os.W_OK):
+        _fail(f"{path}: output location is not writable")
+
+
+@app.command()
+def run(case_file: Path = typer.Argument(..., help="TOML case file"),
+        output: Path = typer.Option(..., "-o", "--output", help="NetCDF file to write"),
+        json_out: bool = typer.Option(False, "--json", help="Print a one-object summary"),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar")):
+    """Run a case file and write its NetCDF time history."""
+    from .config import ConfigError, load_case
+    from .geometry import GeometryError
+
+    try:
+        case = load_case(case_file)
+        from .simulation import SimulationDiverged, make_flow, run_case
+
+        make_flow(case)  # geometry errors surface before any output
+    except (ConfigError, GeometryError) as exc:
+        _fail(str(exc))
+    _check_writable(output)
+    from .io import record_dataset, summary, write_atomic_netcdf
+
+    status, message, code = "completed", "", 0
+    try:
+        rec = _with_progress(lambda cb: run_case(case, progress=cb), quiet,
+                             f"run {case_file.name}")
+    except SimulationDiverged as exc:
+        rec, status, message, code = exc.record, "diverged", str(exc), 3
+    cfg = case.model_dump(mode="json")
+    write_atomic_netcdf(record_dataset(rec, cfg, status, message), output)
+    if json_out:
+        typer.echo(json.dumps({**summary(rec, status, message), "output": str(output)}))
+    elif not quiet:
+        typer.echo(f"wrote {output}")
+    if code:
+        typer.echo(f"error: {message} (partial results written to {output})", err=True)
+        raise typer.Exit(code)
+
+
+def _with_progress(fn, quiet: bool, label: str):
+    if quiet or not sys.stderr.isatty():
+        return fn(None)
+    from rich.progress import BarColumn, Progress, TimeRemainingColumn
+
+    with Progress("[progress.description]{task.description}", BarColumn(),
+                  "{task.completed}/{task.total}", TimeRemainingColumn(),
+                  transient=True) as prog:
+        task = prog.add_task(label, total=None)
+
+        def cb(k, n):
+            prog.update(task, completed=k, total=n)
+
+        return fn(cb)
+
+
+@app.command()
+def validate(names: list[str] | None = typer.Argument(  # noqa: UP007 (typer needs it)
+                 None, help="Cases to run (default: all)"),
+             json_out: bool = typer.Option(False, "--json", help="Print the report as JSON"),
+             plots: Path | None = typer.Option(None, "--plots",  # noqa: UP007
+                                                  help="Write figures and tables here"),
+             quick: bool = typer.Option(False, "--quick", help="Reduced resolution"),
+             quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Run the named validation cases against their independent references."""
+    from .validation.cases import CASES, run_validation
+
+    for n in names or []:
+        if n not in CASES:
+            _fail(f"unknown validation case {n!r}; choose from {', '.join(CASES)}")
+    if plots is not None:
+        _check_writable(plots / "x")
+
+    def prog(name):
+        if not quiet and not json_out:
+            typer.echo(f"  ran {name}", err=True)
+
+    results = run_validation(list(names) if names else None, quick=quick, progress=prog)
+    report = {"biofoil_version": __version__, "quick": quick,
+              "passed": all(r.passed for r in results),
+              "cases": [r.to_dict() for r in results]}
+    if plots is not None:
+        from .plotting import validation_plots
+
+        plots.mkdir(parents=True, exist_ok=True)
+        validation_plots(results, plots)
+        (plots / "validation.json").write_text(json.dumps(report, indent=2))
+    if json_out:
+        typer.echo(json.dumps(report, indent=2))
+    else:
+        for r in results:
+            typer.echo(f"{'PASS' if r.passed else 'FAIL'}  {r.name}: {r.description}")
+            for c in r.checks:
+                tag = ("pass" if c.passed else "FAIL") if c.gating else "info"
+                typer.echo(f"    [{tag}] {c.quantity}: measured {c.measured:.5g}, reference "
+                           f"{c.reference:.5g}, deviation {c.deviation:+.3g} "
+                           f"(tolerance {c.tolerance:.3g})")
+    if not report["passed"]:
+        raise typer.Exit(1)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

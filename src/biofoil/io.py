@@ -1,0 +1,127 @@
+"""NetCDF output (xarray + h5netcdf) with provenance. Schema: docs/data-formats.md."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+
+
+def git_hash() -> str:
+    """The package's git commit if it runs from a checkout, else "unknown"."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, timeout=5, cwd=Path(__file__).resolve().parent)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+_VARS = {
+    "x": ("m", "inertial x of the body reference point"),
+    "y": ("m", "inertial y of the body reference point"),
+    "theta": ("rad", "body pitch, counter-clockwise positive"),
+    "u": ("m s-1", "inertial x velocity of the reference point"),
+    "v": ("m s-1", "inertial y velocity of the reference point"),
+    "omega": ("rad s-1", "pitch rate"),
+    "fx": ("N m-1", "pressure force per unit span, inertial x"),
+    "fy": ("N m-1", "pressure force per unit span, inertial y"),
+    "moment": ("N", "pressure moment per unit span about the reference point, CCW positive"),
+    "gamma_bound": ("m2 s-1", "bound circulation (counter-clockwise positive)"),
+    "gamma_wake": ("m2 s-1", "circulation of the wake panel plus all shed vortices"),
+    "iterations": ("1", "Basu-Hancock wake-panel iterations"),
+    "residual_normal": ("1", "max no-penetration residual / velocity scale"),
+    "residual_kutta": ("1", "unsteady Kutta residual / q^2 scale"),
+    "residual_wake": ("1", "last relative change of the wake-panel iteration"),
+    "n_vortices": ("1", "number of shed vortices before the step"),
+}
+
+
+def record_dataset(rec, case_dict: dict, status: str = "completed", message: str = ""):
+    """An xarray.Dataset of a :class:`biofoil.simulation.Record`."""
+    import xarray as xr
+
+    a = rec.arrays()
+    coords = {"time": ("time", a["time"], {"units": "s", "long_name": "time"})}
+    ds = xr.Dataset(coords=coords)
+    for k, (units, long) in _VARS.items():
+        ds[k] = ("time", a[k], {"units": units, "long_name": long})
+    coef = rec.coefficients()
+    mp = f"reference point at x/c = {rec.moment_point_c:g} on the chord line"
+    common = {"u_ref": rec.u_ref, "l_ref": rec.chord, "rho": rec.rho}
+    ds["cx"] = ("time", coef["cx"], {"units": "1", "long_name":
+                "force coefficient, inertial x, Fx / (rho u_ref^2 l_ref / 2)", **common})
+    ds["cy"] = ("time", coef["cy"], {"units": "1", "long_name":
+                "force coefficient, inertial y, Fy / (rho u_ref^2 l_ref / 2)", **common})
+    ds["cm"] = ("time", coef["cm"], {"units": "1", "long_name":
+                "moment coefficient, M / (rho u_ref^2 l_ref^2 / 2), CCW positive", **common,
+                "moment_point": mp})
+    for v in ("cx", "cy"):
+        ds[v].attrs["moment_point"] = mp
+    if len(a["time"]):
+        ds["cp"] = (("time", "panel"), np.asarray(rec.cp),
+                    {"units": "1", "long_name": "pressure coefficient at panel centres (Eq. 5), "
+                     "(p - p_inf) / (rho u_ref^2 / 2)", "u_ref": rec.u_ref})
+        ds["panel_x"] = (("time", "panel"), np.asarray(rec.panel_x),
+                         {"units": "m", "long_name": "inertial x of panel centres"})
+        ds["panel_y"] = (("time", "panel"), np.asarray(rec.panel_y),
+                         {"units": "m", "long_name": "inertial y of panel centres"})
+    if rec.final_wake is not None:
+        w = np.asarray(rec.final_wake).reshape(-1, 3)
+        ds["wake_x"] = ("vortex", w[:, 0], {"units": "m", "long_name":
+                        "shed vortex x at the end of the run"})
+        ds["wake_y"] = ("vortex", w[:, 1], {"units": "m", "long_name":
+                        "shed vortex y at the end of the run"})
+        ds["wake_gamma"] = ("vortex", w[:, 2], {"units": "m2 s-1", "long_name":
+                            "shed vortex circulation (CCW positive)"})
+    ds.attrs.update({"title": "biofoil unsteady panel-method run", "status": status,
+                     "message": message, "biofoil_version": __version__,
+                     "git_hash": git_hash(), "config": json.dumps(case_dict),
+                     "conventions": "docs/conventions.md (inertial x right, y up, CCW +)"})
+    return ds
+
+
+def write_atomic_netcdf(ds, path: str | Path) -> Path:
+    """Write ``ds`` to ``path`` through a temporary file in the same folder and a rename, so
+    that a crash never leaves a half-written file under the final name."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".nc", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def summary(rec, status: str = "completed", message: str = "") -> dict:
+    """A one-object JSON summary of a run."""
+    a = rec.arrays()
+    c = rec.coefficients()
+    n = len(a["time"])
+    out = {"status": status, "message": message, "steps_recorded": n,
+           "biofoil_version": __version__, "git_hash": git_hash()}
+    if n:
+        out.update({
+            "t_end": float(a["time"][-1]), "x_end": float(a["x"][-1]),
+            "y_end": float(a["y"][-1]), "theta_end": float(a["theta"][-1]),
+            "cx_mean": float(c["cx"].mean()), "cy_mean": float(c["cy"].mean()),
+            "cm_mean": float(c["cm"].mean()),
+            "cy_max": float(c["cy"].max()), "cy_min": float(c["cy"].min()),
+            "gamma_bound_end": float(a["gamma_bound"][-1]),
+            "kelvin_max_abs": float(np.abs(a["gamma_bound"] + a["gamma_wake"]).max()),
+            "max_iterations": int(a["iterations"].max()),
+            "max_residual_normal": float(a["residual_normal"].max()),
+            "max_residual_kutta": float(a["residual_kutta"].max()),
+            "n_vortices": int(a["n_vortices"][-1]) + 1,
+        })
+    return out

@@ -1,0 +1,143 @@
+"""The command line: outputs, schema, bad input (exit 2), divergence (exit 3)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def biofoil(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "biofoil.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def _case(tmp_path, text, name="case.toml"):
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+GOOD = """
+[body]
+shape = "naca0012"
+n_panels = 24
+[motion]
+kind = "plunge"
+speed = 1.0
+amplitude_c = 0.05
+reduced_frequency = 1.0
+[solver]
+dt = 0.05
+t_end = 1.0
+"""
+
+
+def test_run_writes_netcdf_with_schema(tmp_path):
+    out = tmp_path / "out.nc"
+    p = biofoil("run", _case(tmp_path, GOOD), "-o", out, "--json")
+    assert p.returncode == 0, p.stderr
+    summary = json.loads(p.stdout)
+    assert summary["status"] == "completed"
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    for v in ["x", "y", "theta", "cx", "cy", "cm", "gamma_bound", "gamma_wake", "cp",
+              "panel_x", "panel_y"]:
+        assert v in ds, v
+        assert "units" in ds[v].attrs and "long_name" in ds[v].attrs
+    for a in ("u_ref", "l_ref", "moment_point"):
+        assert a in ds["cy"].attrs
+    assert ds["cp"].dims == ("time", "panel")
+    assert ds.sizes["time"] == 20 and ds.sizes["panel"] == 24
+    assert json.loads(ds.attrs["config"])["body"]["n_panels"] == 24
+    np.testing.assert_allclose(ds["y"].values, 0.05 * np.cos(2.0 * ds["time"].values))
+
+
+@pytest.mark.parametrize("name", ["cylinder.toml", "impulsive.toml", "dat_impulsive.toml"])
+def test_examples_run(tmp_path, name):
+    text = (EXAMPLES / name).read_text()
+    # shorten: keep the example's physics, run a few steps
+    f = tmp_path / name
+    f.write_text(text)
+    import tomllib
+
+    d = tomllib.loads(text)
+    n_steps = 10
+    t_end = d["solver"]["dt"] * n_steps
+    f.write_text(text.replace(f"t_end = {d['solver']['t_end']}", f"t_end = {t_end!r}")
+                 .replace('shape = "selig_naca0012.dat"',
+                          f'shape = "{EXAMPLES / "selig_naca0012.dat"}"'))
+    p = biofoil("run", f, "-o", tmp_path / "o.nc", "--json")
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["steps_recorded"] == n_steps
+
+
+BAD = [
+    ("[body]\nn_panels = 7\n", "body.n_panels"),
+    ("[body]\nn_panels = 6\n", "body.n_panels"),
+    ("[body]\nchord = -1\n", "body.chord"),
+    ("[body]\nwingspan = 3\n", "body.wingspan: unknown key"),
+    ("[solver]\ndt = 0\n", "solver.dt"),
+    ("[solver]\nt_end = -1\n", "solver.t_end"),
+    ("[solver]\ndt = 'fast'\n", "solver.dt"),
+    ("[motion]\nkind = 'plunge'\namplitude_c = -0.1\n", "motion.amplitude_c"),
+    ("[motion]\nkind = 'plunge'\nalpha_deg = 3\n", "motion.alpha_deg: unknown key"),
+    ("[motion]\nkind = 'wiggle'\n", "motion"),
+    ("[body]\nshape = 'banana'\n", "body.shape"),
+    ("[body\nshape = 1\n", "malformed TOML"),
+]
+
+
+@pytest.mark.parametrize("text,needle", BAD)
+def test_bad_input_exit_2_one_line(tmp_path, text, needle):
+    out = tmp_path / "o.nc"
+    p = biofoil("run", _case(tmp_path, text), "-o", out)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    assert needle in p.stderr
+    assert "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_missing_file_and_bad_dat(tmp_path):
+    p = biofoil("run", tmp_path / "nope.toml", "-o", tmp_path / "o.nc")
+    assert p.returncode == 2 and "file not found" in p.stderr
+    dat = tmp_path / "bad.dat"
+    dat.write_text("title\n1 0\n0.5 x\n")
+    case = _case(tmp_path, f"[body]\nshape = '{dat}'\n")
+    p = biofoil("run", case, "-o", tmp_path / "o.nc")
+    assert p.returncode == 2 and "bad.dat" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_divergence_exit_3_keeps_partial_results(tmp_path):
+    # a wake-panel iteration capped at 2 iterations cannot converge: the run must stop
+    # with the step and time, exit 3, and still write its NetCDF
+    text = GOOD.replace("t_end = 1.0", "t_end = 1.0\nmax_iter = 2")
+    out = tmp_path / "o.nc"
+    p = biofoil("run", _case(tmp_path, text), "-o", out)
+    assert p.returncode == 3
+    assert "step 1" in p.stderr and "t = 0.05" in p.stderr and "Traceback" not in p.stderr
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds.attrs["status"] == "diverged"
+
+
+def test_validate_unknown_case():
+    p = biofoil("validate", "nosuch")
+    assert p.returncode == 2 and "nosuch" in p.stderr
+
+
+def test_validate_json_cylinder():
+    p = biofoil("validate", "cylinder", "--quick", "--json")
+    assert p.returncode == 0, p.stderr
+    rep = json.loads(p.stdout)
+    chk = rep["cases"][0]["checks"][0]
+    assert chk["passed"] and chk["deviation"] < 0.01
+
+
+def test_version():
+    p = biofoil("--version")
+    assert p.returncode == 0 and p.stdout.startswith("biofoil ")
