@@ -58,6 +58,21 @@ def _run(d: dict) -> Record:
     return run_case(parse_case(d))
 
 
+def _plunge_run(code: str, n: int, amp_c: float, k: float, ncyc: int):
+    """Plunge h/c = amp_c cos(2 k tau) at c = U = 1, 100 steps a period, ``ncyc`` periods;
+    the lift harmonic is fitted over the last two periods."""
+    T = np.pi / k
+    rec = _run({"body": {"shape": f"naca{code}", "n_panels": n},
+                "motion": {"kind": "plunge", "speed": 1.0, "amplitude_c": amp_c,
+                           "reduced_frequency": k},
+                "solver": {"dt": T / 100, "t_end": ncyc * T, "rho": 1.0}})
+    c = rec.coefficients()
+    t = rec.arrays()["time"]
+    sel = t > (ncyc - 2) * T
+    _, amp = ref.harmonic_fit(t[sel], c["cy"][sel], 2 * k)
+    return rec, t, c, sel, amp
+
+
 # --------------------------------------------------------------------------------------------
 def cylinder(quick: bool = False) -> CaseResult:
     """The paper's oscillating cylinder (Eq. 6) against the exact potential solution (Eq. 7)."""
@@ -95,21 +110,13 @@ def plunge(quick: bool = False) -> CaseResult:
     res = CaseResult("plunge", "NACA 0012 plunging, h/c = 0.1 cos(2 k tau), k = 1.5, at 40, 80, "
                      "120 panels: lift amplitude/phase vs Theodorsen, mean thrust vs Garrick")
     k, A = 1.5, 0.1
-    T = np.pi / k  # c = U = 1
     ncyc = 3 if quick else 4
-    ns = [40, 80] if quick else [40, 80, 120]
+    ns = [80, 120] if quick else [40, 80, 120]
     ref_cl = ref.plunge_lift(k, 2 * A)
     ct_ref = ref.garrick_thrust_plunge(k, 2 * A)
     rows, amps = [], {}
     for n in ns:
-        rec = _run({"body": {"shape": "naca0012", "n_panels": n},
-                    "motion": {"kind": "plunge", "speed": 1.0, "amplitude_c": A,
-                               "reduced_frequency": k},
-                    "solver": {"dt": T / 100, "t_end": ncyc * T, "rho": 1.0}})
-        c = rec.coefficients()
-        t = rec.arrays()["time"]
-        sel = t > (ncyc - 2) * T
-        _, amp = ref.harmonic_fit(t[sel], c["cy"][sel], 2 * k)
+        rec, t, c, sel, amp = _plunge_run("0012", n, A, k, ncyc)
         ct = float(-c["cx"][sel].mean())  # thrust acts toward -x, the direction of motion
         amps[n] = amp
         rows.append({"n_panels": n, "cl_amplitude": abs(amp),
@@ -199,16 +206,7 @@ def theodorsen_case(quick: bool = False) -> CaseResult:
     n = 120 if quick else 160
     rows = []
     for k in ks:
-        T = np.pi / k
-        ncyc = 4
-        rec = _run({"body": {"shape": "naca0002", "n_panels": n},
-                    "motion": {"kind": "plunge", "speed": 1.0, "amplitude_c": 0.01,
-                               "reduced_frequency": k},
-                    "solver": {"dt": T / 100, "t_end": ncyc * T, "rho": 1.0}})
-        c = rec.coefficients()
-        t = rec.arrays()["time"]
-        sel = t > (ncyc - 2) * T
-        _, amp = ref.harmonic_fit(t[sel], c["cy"][sel], 2 * k)
+        rec, _, _, _, amp = _plunge_run("0002", n, 0.01, k, 4)
         r = ref.plunge_lift(k, 0.02)
         ph, phr = float(np.degrees(np.angle(amp))), float(np.degrees(np.angle(r)))
         rows.append({"k": k, "cl_amplitude": abs(amp), "theodorsen_amplitude": abs(r),
