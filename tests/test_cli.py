@@ -141,3 +141,17 @@ def test_validate_json_cylinder():
 def test_version():
     p = biofoil("--version")
     assert p.returncode == 0 and p.stdout.startswith("biofoil ")
+
+
+def test_validate_full_passes_and_reports_deviations(tmp_path):
+    """The issue's acceptance: `biofoil validate --json` passes every gating check at full
+    resolution and reports each measured deviation."""
+    p = biofoil("validate", "--json", "--plots", tmp_path)
+    rep = json.loads(p.stdout)
+    failed = [(c["name"], k["quantity"], k["deviation"]) for c in rep["cases"]
+              for k in c["checks"] if k["gating"] and not k["passed"]]
+    assert p.returncode == 0 and not failed, failed
+    assert {c["name"] for c in rep["cases"]} == {"cylinder", "plunge", "wagner", "theodorsen",
+                                                 "steady", "kelvin"}
+    assert all("deviation" in k for c in rep["cases"] for k in c["checks"])
+    assert (tmp_path / "cylinder.png").exists() and (tmp_path / "plunge_convergence.csv").exists()

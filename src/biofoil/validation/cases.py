@@ -141,9 +141,9 @@ def plunge(quick: bool = False) -> CaseResult:
     res.check(f"lift amplitude change {a} -> {b} panels (relative)", abs(amps[b]),
               abs(amps[a]), abs(amps[b]) / abs(amps[a]) - 1.0, 0.02)
     r40 = rows[0]
-    res.tables["paper_claim_40_vs_finest"] = {
-        "cl_amplitude_40_over_finest": r40["cl_amplitude"] / best["cl_amplitude"],
-        "ct_40_over_finest": r40["ct_mean"] / best["ct_mean"]}
+    res.tables["paper_claim_coarse_vs_finest"] = {
+        f"cl_amplitude_{ns[0]}_over_{nb}": r40["cl_amplitude"] / best["cl_amplitude"],
+        f"ct_{ns[0]}_over_{nb}": r40["ct_mean"] / best["ct_mean"]}
     return res
 
 
