@@ -62,7 +62,7 @@ def run(case_file: Path = typer.Argument(..., help="TOML case file"),
         case = load_case(case_file)
         from .simulation import SimulationDiverged, make_flow, run_case
 
-        make_flow(case)  # geometry errors surface before any output
+        flow = make_flow(case)  # geometry errors surface before any output
     except (ConfigError, GeometryError) as exc:
         _fail(str(exc))
     _check_writable(output)
@@ -70,7 +70,7 @@ def run(case_file: Path = typer.Argument(..., help="TOML case file"),
 
     status, message, code = "completed", "", 0
     try:
-        rec = _with_progress(lambda cb: run_case(case, progress=cb), quiet,
+        rec = _with_progress(lambda cb: run_case(case, progress=cb, flow=flow), quiet,
                              f"run {case_file.name}")
     except SimulationDiverged as exc:
         rec, status, message, code = exc.record, "diverged", str(exc), 3

@@ -33,6 +33,7 @@ from .geometry import Panels
 from .singularities import (
     TWO_PI,
     blob_velocity,
+    local_coords,
     panel_influence,
     panels_velocity,
     source_potential,
@@ -101,27 +102,19 @@ def _angle_integral(a: np.ndarray, b: np.ndarray, anchor: np.ndarray) -> np.ndar
     return 0.5 * length * (ang * _GL_W).sum(axis=1)
 
 
-def _subtended(nodes, points):
-    """(y l, x (x - l) + y^2) per point and panel: atan2 of it is the subtended angle."""
-    a = nodes[:-1]
-    d = nodes[1:] - a
-    l = np.hypot(d[:, 0], d[:, 1])
-    t = d / l[:, None]
-    rel = points[:, None, :] - a[None, :, :]
-    x = rel[..., 0] * t[:, 0] + rel[..., 1] * t[:, 1]
-    y = -rel[..., 0] * t[:, 1] + rel[..., 1] * t[:, 0]
-    return y * l, x * (x - l) + y * y
+def _self_influence(panels: Panels):
+    """Normal / tangential velocity at the panel centres per unit sigma_j (An, At: (N, N)) and
+    per unit uniform gamma (Bn, Bt: (N,)), exterior limit on each panel's own centre."""
+    us, uv = panel_influence(panels.nodes, panels.mid, self_panels=np.arange(panels.n))
+    nrm, tan = panels.normal, panels.tangent
+    return (np.einsum("ijk,ik->ij", us, nrm), np.einsum("ijk,ik->ij", us, tan),
+            np.einsum("ijk,ik->i", uv, nrm), np.einsum("ijk,ik->i", uv, tan))
 
 
 def body_matrices(panels: Panels) -> BodyMatrices:
     """Influence matrices of a body given in its *body frame* (LE node at minimum x)."""
     n = panels.n
-    us, uv = panel_influence(panels.nodes, panels.mid, self_panels=np.arange(n))
-    nrm, tan = panels.normal, panels.tangent
-    An = np.einsum("ijk,ik->ij", us, nrm)
-    At = np.einsum("ijk,ik->ij", us, tan)
-    Bn = np.einsum("ijk,ik->i", uv, nrm)
-    Bt = np.einsum("ijk,ik->i", uv, tan)
+    An, At, Bn, Bt = _self_influence(panels)
     i_le = panels.i_le
     c_le = panels.mid[i_le]
     anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
@@ -135,7 +128,8 @@ def body_matrices(panels: Panels) -> BodyMatrices:
     phi_bound = float(_angle_integral(panels.nodes[:-1], panels.nodes[1:], anchor).sum() / TWO_PI
                       + np.einsum("gjk,gk->", uv_p, path_w))
     S = source_potential(panels.nodes, panels.mid)
-    th = np.arctan2(*_subtended(panels.nodes, panels.mid))
+    x, y, ln, _ = local_coords(panels.nodes, panels.mid)
+    th = np.arctan2(y * ln, x * (x - ln) + y * y)  # subtended angle (singularities.py)
     np.fill_diagonal(th, 0.0)  # principal value on a straight panel
     G = 0.5 * np.eye(n) - th / TWO_PI
     return BodyMatrices(An, lu_factor(An), At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
@@ -237,7 +231,7 @@ def solve_instant(
         it, res_w, res_k = 0, 0.0, 0.0
     else:
         if guess is None:
-            e = body.rot @ _bisector_body(body)
+            e = pan.te_bisector()
             delta = max(float(np.hypot(*body.v_te)) * dt, 1e-6 * P)
             theta_w = float(np.arctan2(e[1], e[0]))
         else:
@@ -301,7 +295,7 @@ def solve_instant(
 
     # ---- surface potential: analytic at the anchor A off the body, the line integral of the
     # velocity from A to the centre of panel i_le, then Q.t integrated round the surface
-    X0 = pan.nodes[mats.i_le] - body.rot @ body_le(mats)  # inertial origin of the body frame
+    X0 = pan.nodes[mats.i_le] - body.rot @ mats.le_node  # inertial origin of the body frame
     anchor = X0 + body.rot @ mats.anchor
     path = X0 + mats.path @ body.rot.T
     path_w = mats.path_w @ body.rot.T
@@ -311,11 +305,10 @@ def solve_instant(
         phi_c += float(vortex_gamma @ beta) / TWO_PI
         phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path) * path_w))
     if lifting and gamma_w != 0.0:
-        a_b = body.rot.T @ (te - anchor)
-        b_b = a_b + delta * (body.rot.T @ np.array([np.cos(theta_w), np.sin(theta_w)]))
+        w_end = te + delta * np.array([np.cos(theta_w), np.sin(theta_w)])
+        a_b, b_b = body.rot.T @ (te - anchor), body.rot.T @ (w_end - anchor)
         phi_c += gamma_w * float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0]) / TWO_PI
-        phi_c += float(np.sum(vortex_panel_velocity(te, te + delta * np.array(
-            [np.cos(theta_w), np.sin(theta_w)]), gamma_w, path) * path_w))
+        phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path) * path_w))
     phi = _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le)
     if not lifting and len(vortex_gamma) == 0:
         # single-valued exterior potential: Green's identity fixes its level (the discrete
@@ -324,15 +317,6 @@ def solve_instant(
 
     return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
                    it, res_n, res_k, res_w if lifting else 0.0)
-
-
-def body_le(mats: BodyMatrices) -> np.ndarray:
-    """Body-frame position of the leading-edge node (stored with the matrices)."""
-    return mats.le_node
-
-
-def _bisector_body(body: BodyInstant) -> np.ndarray:
-    return body.rot.T @ body.panels.te_bisector()
 
 
 def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
@@ -398,12 +382,8 @@ def steady_solve(panels: Panels, alpha_rad: float, u_inf: float = 1.0) -> Steady
     of attack ``alpha`` (flow (cos a, sin a) U): N source strengths + uniform vortex, Kutta
     condition q_t,0 = -q_t,N-1 (equal speeds at the two trailing-edge panels)."""
     n = panels.n
-    us, uv = panel_influence(panels.nodes, panels.mid, self_panels=np.arange(n))
     nrm, tan = panels.normal, panels.tangent
-    An = np.einsum("ijk,ik->ij", us, nrm)
-    At = np.einsum("ijk,ik->ij", us, tan)
-    Bn = np.einsum("ijk,ik->i", uv, nrm)
-    Bt = np.einsum("ijk,ik->i", uv, tan)
+    An, At, Bn, Bt = _self_influence(panels)
     uinf = u_inf * np.array([np.cos(alpha_rad), np.sin(alpha_rad)])
     M = np.zeros((n + 1, n + 1))
     rhs = np.zeros(n + 1)

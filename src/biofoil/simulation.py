@@ -103,25 +103,30 @@ def make_motion(case: Case):
     return kin.Impulsive(m.speed, np.radians(m.alpha_deg))
 
 
+def reference_c(case: Case) -> float:
+    """Body reference point as x / c: the pivot for pitch motions, else ``body.ref``."""
+    return case.motion.pivot_c if case.motion.kind == "pitch" else case.body.ref
+
+
 def make_flow(case: Case) -> UnsteadyFlow:
     b, s = case.body, case.solver
     contour = make_contour(b.shape, b.n_panels, b.chord)
-    ref_c = case.motion.pivot_c if case.motion.kind == "pitch" else b.ref
+    ref_c = reference_c(case)
     return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
                         lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
                         max_iter=s.max_iter)
 
 
 def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
-             keep_flow: bool = False) -> Record:
-    """Run a prescribed-motion case. Raises SimulationDiverged (with the partial record) if a
-    step fails to converge or produces non-finite values."""
-    flow = make_flow(case)
+             keep_flow: bool = False, flow: UnsteadyFlow | None = None) -> Record:
+    """Run a prescribed-motion case (on ``flow`` if given, a fresh :func:`make_flow` else).
+    Raises SimulationDiverged (with the partial record) if a step fails to converge or
+    produces non-finite values."""
+    flow = flow if flow is not None else make_flow(case)
     motion = make_motion(case)
     dt = case.solver.dt
     n = int(round(case.solver.t_end / dt))
-    ref_c = case.motion.pivot_c if case.motion.kind == "pitch" else case.body.ref
-    rec = Record(case.body.chord, case.u_ref, case.solver.rho, ref_c)
+    rec = Record(case.body.chord, case.u_ref, case.solver.rho, reference_c(case))
     every = case.output.every
     for k in range(1, n + 1):
         t = k * dt

@@ -39,7 +39,7 @@ _JIT = dict(cache=True, fastmath=True, error_model="numpy")
 # --------------------------------------------------------------------------------------------
 # Dense panel influence (body matrices)
 # --------------------------------------------------------------------------------------------
-def _local(nodes: np.ndarray, points: np.ndarray):
+def local_coords(nodes: np.ndarray, points: np.ndarray):
     """Local coordinates of every point relative to every panel: arrays of shape (P, N)."""
     a = nodes[:-1]
     d = nodes[1:] - a
@@ -58,7 +58,7 @@ def panel_influence(nodes: np.ndarray, points: np.ndarray, self_panels: np.ndarr
     gamma_j. ``self_panels`` (P,) gives, for points that are panel centres, the index of their
     own panel (-1 otherwise); there the exterior limit is used.
     """
-    x, y, l, t = _local(nodes, points)
+    x, y, l, t = local_coords(nodes, points)
     n = np.column_stack([-t[:, 1], t[:, 0]])
     r1sq = x * x + y * y
     r2sq = (x - l) ** 2 + y * y
@@ -77,7 +77,7 @@ def panel_influence(nodes: np.ndarray, points: np.ndarray, self_panels: np.ndarr
 
 def source_potential(nodes: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Potential at ``points`` (P, 2) of unit-strength source panels: (P, N)."""
-    x, y, l, _ = _local(nodes, points)
+    x, y, l, _ = local_coords(nodes, points)
     r1sq = x * x + y * y
     r2sq = (x - l) ** 2 + y * y
     with np.errstate(divide="ignore", invalid="ignore"):
