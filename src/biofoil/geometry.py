@@ -90,6 +90,17 @@ def cylinder(n_panels: int, diameter: float = 1.0) -> np.ndarray:
     return pts
 
 
+def ellipse(n_panels: int, a: float, b: float) -> np.ndarray:
+    """Ellipse with semi-axes ``a`` (along x) and ``b``, nodes at uniform parametric angle,
+    ``n_panels + 1`` nodes, clockwise from the rear point; centre at (a, 0)."""
+    if n_panels < 8 or n_panels % 2:
+        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    ang = -np.linspace(0.0, 2.0 * np.pi, n_panels + 1)
+    pts = np.column_stack([a + a * np.cos(ang), b * np.sin(ang)])
+    pts[-1] = pts[0]
+    return pts
+
+
 def read_selig(path: str | Path) -> np.ndarray:
     """Read a Selig-format file: a title line, then ``x y`` pairs TE->upper->LE->lower->TE.
 

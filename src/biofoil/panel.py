@@ -65,10 +65,15 @@ class BodyMatrices:
     path      (G, 2) body-frame Gauss points of the segment A -> c_le, and their weights
     path_w    (G,)   times the segment vector, i.e. phi(c_le) - phi(A) = sum_g path_w_g . q_g
     i_le      leading-edge node index (also the panel whose centre is c_le)
-    green_phi, green_qn  (N,) row means of (I/2 + D) and S in Green's third identity on the
-              surface, (I/2 + D) phi = S dphi/dn (D: doublet, S: source panel potentials);
-              fix the level of a single-valued surface potential (non-lifting bodies)
-    perimeter [m]
+    green_lu  LU factors of (I/2 + D), D the doublet-panel potentials at the centres
+              (principal value): Green's third identity on the surface of a single-valued
+              exterior potential, (I/2 + D) phi = S dphi/dn
+    S         (N, N) source-panel potentials at the centres
+    phi_rigid (N, 3) surface potential of unit rigid motions in body axes (u and v of the
+              body-frame origin, omega about it) from Green's identity: second order, where
+              integrating the tangential velocity converges at first order for rotation and
+              badly for a sharp trailing edge without circulation (the added mass of NACA
+              0012 at 40 panels: m22 0.88 of the plate value integrated, 1.01 by Green)
     """
 
     An: np.ndarray
@@ -82,8 +87,9 @@ class BodyMatrices:
     path: np.ndarray
     path_w: np.ndarray
     le_node: np.ndarray
-    green_phi: np.ndarray
-    green_qn: np.ndarray
+    green_lu: tuple
+    S: np.ndarray
+    phi_rigid: np.ndarray
     i_le: int
     perimeter: float
 
@@ -115,6 +121,7 @@ def body_matrices(panels: Panels) -> BodyMatrices:
     """Influence matrices of a body given in its *body frame* (LE node at minimum x)."""
     n = panels.n
     An, At, Bn, Bt = _self_influence(panels)
+    lu = lu_factor(An)
     i_le = panels.i_le
     c_le = panels.mid[i_le]
     anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
@@ -132,8 +139,13 @@ def body_matrices(panels: Panels) -> BodyMatrices:
     th = np.arctan2(y * ln, x * (x - ln) + y * y)  # subtended angle (singularities.py)
     np.fill_diagonal(th, 0.0)  # principal value on a straight panel
     G = 0.5 * np.eye(n) - th / TWO_PI
-    return BodyMatrices(An, lu_factor(An), At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
-                        panels.nodes[i_le].copy(), G.mean(axis=0), S.mean(axis=0), i_le,
+    # unit rigid motions: dphi/dn = n_x, n_y, (r x n)_z with r from the body-frame origin
+    r, nrm = panels.mid, panels.normal
+    g = np.column_stack([nrm[:, 0], nrm[:, 1], r[:, 0] * nrm[:, 1] - r[:, 1] * nrm[:, 0]])
+    green_lu = lu_factor(G)
+    phi_rigid = lu_solve(green_lu, S @ g)
+    return BodyMatrices(An, lu, At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
+                        panels.nodes[i_le].copy(), green_lu, S, phi_rigid, i_le,
                         panels.perimeter)
 
 
@@ -293,8 +305,25 @@ def solve_instant(
     res_n = float(np.abs(Qn - Vn).max()) / vscale
     q = Qn[:, None] * nrm + Qt[:, None] * tan
 
-    # ---- surface potential: analytic at the anchor A off the body, the line integral of the
-    # velocity from A to the centre of panel i_le, then Q.t integrated round the surface
+    # ---- surface potential
+    if not lifting and len(vortex_gamma) == 0:
+        # single-valued exterior potential with known Neumann data: Green's identity
+        phi = lu_solve(mats.green_lu, mats.S @ Qn)
+        beta = np.zeros(0)
+    else:
+        phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
+                                       vortex_beta, core, te, delta, theta_w, gamma_w)
+
+    return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
+                   it, res_n, res_k, res_w if lifting else 0.0)
+
+
+def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, vortex_beta,
+                       core, te, delta, theta_w, gamma_w):
+    """Surface potential with circulation: analytic at the anchor A off the body, the line
+    integral of the velocity from A to the centre of panel i_le, then Q.t integrated round the
+    surface both ways (jump Gamma at the TE). Returns (phi, unwrapped free-vortex angles)."""
+    pan = body.panels
     X0 = pan.nodes[mats.i_le] - body.rot @ mats.le_node  # inertial origin of the body frame
     anchor = X0 + body.rot @ mats.anchor
     path = X0 + mats.path @ body.rot.T
@@ -304,19 +333,12 @@ def solve_instant(
     if len(vortex_gamma):
         phi_c += float(vortex_gamma @ beta) / TWO_PI
         phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path) * path_w))
-    if lifting and gamma_w != 0.0:
+    if gamma_w != 0.0:
         w_end = te + delta * np.array([np.cos(theta_w), np.sin(theta_w)])
         a_b, b_b = body.rot.T @ (te - anchor), body.rot.T @ (w_end - anchor)
         phi_c += gamma_w * float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0]) / TWO_PI
         phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path) * path_w))
-    phi = _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le)
-    if not lifting and len(vortex_gamma) == 0:
-        # single-valued exterior potential: Green's identity fixes its level (the discrete
-        # source field's potential carries an O(1/N) error that the integrated one does not)
-        phi += mats.green_qn @ Qn - mats.green_phi @ phi
-
-    return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
-                   it, res_n, res_k, res_w if lifting else 0.0)
+    return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
 
 
 def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:

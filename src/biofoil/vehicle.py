@@ -1,0 +1,159 @@
+"""The deformable vehicle: NACA thickness laid normal to a skeleton of rigid vertebrae, and
+trailing-edge deflection schedules (the paper's "Vehicle Geometry" section, Figs. 3 and 7).
+
+Body frame as in geometry.py (LE at the origin, chord along +x, clockwise nodes from the TE).
+The centreline slope is 0 from the LE to x1, rises through a fifth-order ramp (zero first and
+second derivatives at both ends) to tan(theta_TE) between x1 and x2, and stays tan(theta_TE)
+from x2 to the TE. The centreline is a chain of ``n_vertebrae`` rigid vertebrae of equal
+length c / n_vertebrae, each turned to the slope at its middle, so the centreline length is
+the chord whatever the deflection. The skin is a cubic spline (in arc length) through the
+vertebra ends, with the NACA 4-digit thickness laid normal to it at the same cosine-spaced
+stations as the undeformed section, so the panel count never changes. theta_TE > 0 turns the
+tail toward +y_body (docs/conventions.md).
+
+Core module: numpy / scipy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .geometry import GeometryError, naca4_thickness
+
+
+def ramp5(xi: np.ndarray) -> np.ndarray:
+    """Fifth-order ramp 10 xi^3 - 15 xi^4 + 6 xi^5 on [0, 1] (0 outside below, 1 above):
+    value, slope and curvature continuous at both ends."""
+    x = np.clip(xi, 0.0, 1.0)
+    return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
+
+
+@dataclass(frozen=True)
+class VertebraBody:
+    """Shape generator of the deformable vehicle.
+
+    chord [m]; thickness t/c (0.12: NACA 0012); n_panels even; x1_c < x2_c the ends of the
+    camber ramp as fractions of the chord; n_vertebrae rigid vertebrae.
+    """
+
+    chord: float = 0.612
+    thickness: float = 0.12
+    n_panels: int = 40
+    x1_c: float = 0.4
+    x2_c: float = 0.8
+    n_vertebrae: int = 20
+
+    def __post_init__(self):
+        if self.n_panels < 8 or self.n_panels % 2:
+            raise GeometryError(f"n_panels must be an even number >= 8, got {self.n_panels}")
+        if not 0.0 <= self.x1_c < self.x2_c <= 1.0:
+            raise GeometryError(f"need 0 <= x1_c < x2_c <= 1, got {self.x1_c}, {self.x2_c}")
+        if self.n_vertebrae < 2:
+            raise GeometryError("n_vertebrae must be >= 2")
+
+    def slope(self, s_c: np.ndarray, theta_te: float) -> np.ndarray:
+        """Centreline slope dy/dx at arc-length fraction s/c (paper Fig. 3)."""
+        xi = (np.asarray(s_c) - self.x1_c) / (self.x2_c - self.x1_c)
+        return np.tan(theta_te) * ramp5(xi)
+
+    def skeleton(self, theta_te: float) -> np.ndarray:
+        """Vertebra end points (n_vertebrae + 1, 2) [m], starting at the LE (0, 0)."""
+        nv = self.n_vertebrae
+        mid = (np.arange(nv) + 0.5) / nv
+        ang = np.arctan(self.slope(mid, theta_te))
+        seg = (self.chord / nv) * np.column_stack([np.cos(ang), np.sin(ang)])
+        return np.vstack([[0.0, 0.0], np.cumsum(seg, axis=0)])
+
+    def stations(self) -> np.ndarray:
+        """Arc-length fractions of the surface nodes on each side (cosine spacing, LE..TE)."""
+        nh = self.n_panels // 2
+        return 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, nh + 1)))
+
+    def contour(self, theta_te: float) -> np.ndarray:
+        """Closed clockwise contour (n_panels + 1, 2) [m] for a TE deflection [rad]."""
+        joints = self.skeleton(theta_te)
+        s_j = np.linspace(0.0, 1.0, self.n_vertebrae + 1)
+        spx = CubicSpline(s_j, joints[:, 0])
+        spy = CubicSpline(s_j, joints[:, 1])
+        s = self.stations()
+        cx, cy = spx(s), spy(s)
+        dx, dy = spx(s, 1), spy(s, 1)
+        nrm = np.hypot(dx, dy)
+        nx, ny = -dy / nrm, dx / nrm
+        yt = self.chord * naca4_thickness(s, self.thickness)
+        xu, yu = cx + yt * nx, cy + yt * ny
+        xl, yl = cx - yt * nx, cy - yt * ny
+        xs = np.concatenate([xl[::-1], xu[1:]])
+        ys = np.concatenate([yl[::-1], yu[1:]])
+        xs[0] = xs[-1] = cx[-1]
+        ys[0] = ys[-1] = cy[-1]
+        return np.column_stack([xs, ys])
+
+    def contour_rate(self, theta_te: float, rate: float, h: float = 1e-6) -> np.ndarray:
+        """Body-frame node velocities (n_panels + 1, 2) [m/s] for a deflection rate [rad/s]:
+        d contour / d theta_TE (central difference) times the rate."""
+        if rate == 0.0:
+            return np.zeros((self.n_panels + 1, 2))
+        d = (self.contour(theta_te + h) - self.contour(theta_te - h)) / (2.0 * h)
+        return d * rate
+
+    def area(self, theta_te: float = 0.0) -> float:
+        p = self.contour(theta_te)
+        x, y = p[:, 0], p[:, 1]
+        return float(-0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Trailing-edge command: knots (times [s], angles [rad]) with linear ramps between them,
+    the first angle held before the first knot and the last after the last (Fig. 7)."""
+
+    times: tuple[float, ...] = (0.0,)
+    angles: tuple[float, ...] = (0.0,)
+
+    def __post_init__(self):
+        if len(self.times) != len(self.angles) or not self.times:
+            raise ValueError("schedule: times and angles must have the same non-zero length")
+        if np.any(np.diff(self.times) <= 0):
+            raise ValueError("schedule: times must be strictly increasing")
+
+    def angle(self, t: float) -> float:
+        return float(np.interp(t, self.times, self.angles))
+
+    def rate(self, t: float) -> float:
+        """Deflection rate [rad/s] on the ramp containing t (right-continuous)."""
+        tk = np.asarray(self.times)
+        i = int(np.searchsorted(tk, t, side="right")) - 1
+        if i < 0 or i >= len(tk) - 1:
+            return 0.0
+        return float((self.angles[i + 1] - self.angles[i]) / (tk[i + 1] - tk[i]))
+
+    def check_limits(self, max_angle: float, max_rate: float) -> str:
+        """Empty string if within limits, else what breaks them."""
+        a = np.asarray(self.angles)
+        if np.any(np.abs(a) > max_angle + 1e-12):
+            i = int(np.argmax(np.abs(a)))
+            return (f"angle {np.degrees(a[i]):.6g} deg at t = {self.times[i]:g} s exceeds "
+                    f"+-{np.degrees(max_angle):.6g} deg")
+        if len(a) > 1:
+            r = np.diff(a) / np.diff(self.times)
+            if np.any(np.abs(r) > max_rate * (1 + 1e-12)):
+                i = int(np.argmax(np.abs(r)))
+                return (f"rate {np.degrees(r[i]):.6g} deg/s between t = {self.times[i]:g} and "
+                        f"{self.times[i + 1]:g} s exceeds {np.degrees(max_rate):.6g} deg/s")
+        return ""
+
+
+def paper_schedule(prev_deg: float, cur_deg: float, next_deg: float,
+                   t_cmd: tuple[float, float, float] = (0.5, 0.75, 1.0)) -> Schedule:
+    """A training schedule after the paper's Fig. 7 and example: undeformed until
+    t_cmd[0] - Delta_T2, then linear ramps reaching theta_TE = prev, cur, next at the three
+    command times (Delta_T2 = 0.25 s apart), held afterwards. A 60 deg swing in 0.25 s is the
+    paper's 240 deg/s limit."""
+    dt2 = t_cmd[1] - t_cmd[0]
+    t = (t_cmd[0] - dt2, *t_cmd)
+    a = tuple(np.radians([0.0, prev_deg, cur_deg, next_deg]))
+    return Schedule(t, a)
