@@ -109,7 +109,7 @@ class Solver(_Strict):
     rho: PosFloat = 1000.0                                # water [kg/m^3]
     u_ref: PosFloat | None = None                         # default: the motion's speed
     tol: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-10
-    max_iter: Annotated[int, Field(ge=1, le=1000)] = 50
+    max_iter: Annotated[int, Field(ge=1, le=10000)] = 200
     max_steps: Annotated[int, Field(ge=1)] = 2_000_000
 
 
@@ -136,6 +136,123 @@ class Case(_Strict):
 
 
 # --------------------------------------------------------------------------------------------
+# Free-swimming vehicle (the paper's defaults)
+# --------------------------------------------------------------------------------------------
+class VehicleBody(_Strict):
+    shape: str = "naca0012"           # symmetric NACA 4-digit thickness: "naca00XX"
+    n_panels: Annotated[int, Field(ge=8)] = 40
+    chord: PosFloat = 0.612
+    lifting: bool = True
+
+    @field_validator("n_panels")
+    @classmethod
+    def _even(cls, v: int) -> int:
+        if v % 2:
+            raise ValueError(f"must be even (got {v})")
+        return v
+
+    @field_validator("shape")
+    @classmethod
+    def _shape(cls, v: str) -> str:
+        m = re.fullmatch(r"(?i)naca\s*00(\d{2})", v.strip())
+        if not m or int(m.group(1)) == 0:
+            raise ValueError("the vehicle takes a symmetric NACA thickness 'naca00XX'")
+        return v
+
+    @property
+    def thickness(self) -> float:
+        return int(self.shape.strip()[-2:]) / 100.0
+
+
+class Vehicle(_Strict):
+    mass: PosFloat = 10.0                                 # [kg]
+    cg_c: Annotated[float, Field(ge=0, le=1)] = 0.12      # centre of mass, x / c on the chord
+    inertia: PosFloat = 0.5                               # about the centre of mass [kg m^2]
+    span: PosFloat | None = None                          # default: neutrally buoyant
+    x1_c: Annotated[float, Field(ge=0, lt=1)] = 0.4       # camber ramp start
+    x2_c: Annotated[float, Field(gt=0, le=1)] = 0.8       # camber ramp end
+    n_vertebrae: Annotated[int, Field(ge=2, le=1000)] = 20
+    max_te_deg: Annotated[float, Field(gt=0, le=60)] = 30.0
+    max_te_rate_deg_s: PosFloat = 240.0
+    coupling: Literal["added-mass", "explicit"] = "added-mass"
+
+    @model_validator(mode="after")
+    def _ramp(self):
+        if self.x2_c <= self.x1_c:
+            raise ValueError(f"x2_c ({self.x2_c}) must be greater than x1_c ({self.x1_c})")
+        return self
+
+
+class Initial(_Strict):
+    speed: NonNegFloat = 1.0                              # [m/s]
+    heading_deg: float = 180.0                            # 180: toward -x
+    x: float = 0.0                                        # centre of mass [m]
+    y: float = 0.0
+
+
+class TESchedule(_Strict):
+    times: list[float] = Field(default_factory=lambda: [0.0])
+    theta_te_deg: list[float] = Field(default_factory=lambda: [0.0])
+
+    @model_validator(mode="after")
+    def _shape(self):
+        if len(self.times) != len(self.theta_te_deg) or not self.times:
+            raise ValueError("times and theta_te_deg must have the same non-zero length")
+        if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
+            raise ValueError("times must be strictly increasing")
+        return self
+
+
+class FreeSolver(Solver):
+    dt: PosFloat = 0.0025
+    t_end: PosFloat = 1.75
+    max_speed_factor: Annotated[float, Field(gt=1)] = 10.0  # divergence: speed > factor x initial
+
+
+class FreeOutput(Output):
+    snapshot_times: list[float] = Field(default_factory=list)  # outline + wake saved [s]
+    n_snapshots: Annotated[int, Field(ge=0, le=1000)] = 8      # used when no times are given
+
+
+class FreeCase(_Strict):
+    body: VehicleBody = VehicleBody()
+    vehicle: Vehicle = Vehicle()
+    initial: Initial = Initial()
+    schedule: TESchedule = TESchedule()
+    solver: FreeSolver = FreeSolver()
+    output: FreeOutput = FreeOutput()
+
+    @model_validator(mode="after")
+    def _checks(self):
+        import math
+
+        v = self.vehicle
+        a = [math.radians(x) for x in self.schedule.theta_te_deg]
+        lim = math.radians(v.max_te_deg)
+        for t, ang in zip(self.schedule.times, a, strict=True):
+            if abs(ang) > lim + 1e-12:
+                raise ValueError(f"schedule.theta_te_deg: {math.degrees(ang):g} deg at t = {t:g}"
+                                 f" s exceeds max_te_deg = {v.max_te_deg:g}")
+        for i in range(len(a) - 1):
+            dt = self.schedule.times[i + 1] - self.schedule.times[i]
+            rate = abs(self.schedule.theta_te_deg[i + 1] - self.schedule.theta_te_deg[i]) / dt
+            if rate > v.max_te_rate_deg_s * (1 + 1e-12):
+                raise ValueError(f"schedule: rate {rate:g} deg/s between t = "
+                                 f"{self.schedule.times[i]:g} and {self.schedule.times[i + 1]:g}"
+                                 f" s exceeds max_te_rate_deg_s = {v.max_te_rate_deg_s:g}")
+        n = self.solver.t_end / self.solver.dt
+        if n > self.solver.max_steps:
+            raise ValueError(f"solver: t_end / dt = {n:.0f} steps exceeds max_steps")
+        return self
+
+    @property
+    def u_ref(self) -> float:
+        if self.solver.u_ref is not None:
+            return self.solver.u_ref
+        return self.initial.speed if self.initial.speed > 0 else 1.0
+
+
+# --------------------------------------------------------------------------------------------
 def _format(exc: ValidationError, source: str) -> str:
     err = exc.errors()[0]
     loc = [str(p) for p in err["loc"] if not (isinstance(p, str) and p in _KINDS)]
@@ -150,15 +267,31 @@ def _format(exc: ValidationError, source: str) -> str:
     msg = msg.replace("Value error, ", "")
     inp = err.get("input")
     shown = "" if isinstance(inp, dict) or err["type"] == "missing" else f" (got {inp!r})"
+    if not loc:
+        return f"{source}: {msg}"
     return f"{source}: {key}: {msg}{shown}"
 
 
 _KINDS = {"surge", "plunge", "pitch", "impulsive"}
 
 
-def parse_case(data: dict[str, Any], source: str = "case") -> Case:
-    """Validate a case dictionary (as read from TOML)."""
+FREE_KEYS = {"vehicle", "initial", "schedule"}
+
+
+def is_free(data: dict[str, Any]) -> bool:
+    """A case with any of [vehicle], [initial], [schedule] is a free-swimming case."""
+    return bool(FREE_KEYS & set(data))
+
+
+def parse_case(data: dict[str, Any], source: str = "case") -> Case | FreeCase:
+    """Validate a case dictionary (as read from TOML): a prescribed-motion :class:`Case`, or a
+    free-swimming :class:`FreeCase` when it has [vehicle], [initial] or [schedule]."""
     try:
+        if is_free(data):
+            if "motion" in data:
+                raise ConfigError(f"{source}: motion: a free-swimming case (with "
+                                  "[vehicle]/[initial]/[schedule]) takes no [motion]")
+            return FreeCase.model_validate(data)
         return Case.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(_format(exc, source)) from None
@@ -180,7 +313,7 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path}: cannot read: {exc}") from None
 
 
-def load_case(path: str | Path) -> Case:
+def load_case(path: str | Path) -> Case | FreeCase:
     """Load and validate a case file. Relative ``.dat`` shape paths are resolved against the
     case file's folder."""
     data = load_toml(path)

@@ -248,6 +248,13 @@ def solve_instant(
             theta_w = float(np.arctan2(e[1], e[0]))
         else:
             delta, theta_w = guess
+        # the wake panel may not enter the body: its angle stays in the exterior sector of
+        # the trailing-edge wedge, WAKE_MARGIN short of either surface
+        e_bis = pan.te_bisector()
+        bis = float(np.arctan2(e_bis[1], e_bis[0]))
+        wedge = float(np.arccos(np.clip(-pan.tangent[-1] @ pan.tangent[0], -1.0, 1.0)))
+        half_ext = np.pi - 0.5 * wedge - WAKE_MARGIN
+        theta_w = _clamp_to_exterior(theta_w, bis, half_ext)
         res_w = np.inf
         dref = max(delta, 1e-12)
         r_old = None
@@ -272,7 +279,7 @@ def solve_instant(
             qm += blob_velocity(vortex_pos, vortex_gamma, core, mpt)[0]
             w = qm - body.v_te
             d_new = float(np.hypot(*w)) * dt
-            th_new = float(np.arctan2(w[1], w[0]))
+            th_new = _clamp_to_exterior(float(np.arctan2(w[1], w[0])), bis, half_ext, theta_w)
             # residual of the fixed point (Delta / Delta_ref, theta)
             r = np.array([(d_new - delta) / dref,
                           np.remainder(th_new - theta_w + np.pi, TWO_PI) - np.pi])
@@ -289,7 +296,7 @@ def solve_instant(
                     relax = float(np.clip(-relax * (r_old @ dr) / den, 0.05, 1.0))
             r_old = r
             delta = max(delta + relax * r[0] * dref, 1e-3 * dref)
-            theta_w = theta_w + relax * r[1]
+            theta_w = _clamp_to_exterior(theta_w + relax * r[1], bis, half_ext)
         else:
             raise SolverError(
                 f"wake-panel iteration did not converge in {max_iter} iterations "
@@ -339,6 +346,23 @@ def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, v
         phi_c += gamma_w * float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0]) / TWO_PI
         phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path) * path_w))
     return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
+
+
+WAKE_MARGIN = np.radians(10.0)
+
+
+def _clamp_to_exterior(theta: float, bisector: float, half_sector: float,
+                       side: float | None = None) -> float:
+    """``theta`` limited to within ``half_sector`` of the trailing-edge ``bisector``. An angle
+    inside the body's wedge goes to the sector edge on the side of ``side`` (the current
+    angle, for continuity), else to the nearer edge."""
+    d = np.remainder(theta - bisector + np.pi, TWO_PI) - np.pi
+    if abs(d) <= half_sector:
+        return theta
+    if side is not None:
+        ds = np.remainder(side - bisector + np.pi, TWO_PI) - np.pi
+        d = ds if ds != 0.0 else d
+    return bisector + float(np.copysign(half_sector, d))
 
 
 def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:

@@ -75,7 +75,7 @@ class Record:
     def arrays(self) -> dict[str, np.ndarray]:
         out = {}
         for k, v in self.__dict__.items():
-            if isinstance(v, list):
+            if isinstance(v, list) and k != "snapshots":
                 out[k] = np.asarray(v, dtype=float)
         return out
 
