@@ -60,18 +60,29 @@ def run(case_file: Path = typer.Argument(..., help="TOML case file"),
 
     try:
         case = load_case(case_file)
+        from .config import FreeCase
         from .simulation import SimulationDiverged, make_flow, run_case
 
-        flow = make_flow(case)  # geometry errors surface before any output
-    except (ConfigError, GeometryError) as exc:
+        free = isinstance(case, FreeCase)
+        if free:
+            from .freeswim import make_vehicle, run_free
+
+            make_vehicle(case)  # geometry errors surface before any output
+        else:
+            flow = make_flow(case)
+    except (ConfigError, GeometryError, ValueError) as exc:
         _fail(str(exc))
     _check_writable(output)
     from .io import record_dataset, summary, write_atomic_netcdf
 
     status, message, code = "completed", "", 0
     try:
-        rec = _with_progress(lambda cb: run_case(case, progress=cb, flow=flow), quiet,
-                             f"run {case_file.name}")
+        if free:
+            rec = _with_progress(lambda cb: run_free(case, progress=cb), quiet,
+                                 f"run {case_file.name}")
+        else:
+            rec = _with_progress(lambda cb: run_case(case, progress=cb, flow=flow), quiet,
+                                 f"run {case_file.name}")
     except SimulationDiverged as exc:
         rec, status, message, code = exc.record, "diverged", str(exc), 3
     cfg = case.model_dump(mode="json")
@@ -144,6 +155,26 @@ def validate(names: list[str] | None = typer.Argument(  # noqa: UP007 (typer nee
                            f"(tolerance {c.tolerance:.3g})")
     if not report["passed"]:
         raise typer.Exit(1)
+
+
+@app.command()
+def plot(netcdf: Path = typer.Argument(..., help="NetCDF written by `biofoil run`"),
+         output: Path | None = typer.Option(None, "-o", "--output",
+                                               help="PNG to write (default: beside the file)"),
+         quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Draw the trajectory with body outlines and the shed wake (paper Figs. 3 and 8)."""
+    if not netcdf.is_file():
+        _fail(f"{netcdf}: file not found")
+    out = output or netcdf.with_suffix(".png")
+    _check_writable(out)
+    from .plotting import plot_run
+
+    try:
+        plot_run(netcdf, out)
+    except (OSError, ValueError, KeyError) as exc:
+        _fail(f"{netcdf}: cannot plot: {exc.__class__.__name__}: {exc}")
+    if not quiet:
+        typer.echo(f"wrote {out}")
 
 
 def main() -> None:

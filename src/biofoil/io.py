@@ -72,6 +72,8 @@ def record_dataset(rec, case_dict: dict, status: str = "completed", message: str
                          {"units": "m", "long_name": "inertial x of panel centres"})
         ds["panel_y"] = (("time", "panel"), np.asarray(rec.panel_y),
                          {"units": "m", "long_name": "inertial y of panel centres"})
+    if hasattr(rec, "theta_te"):  # free-swimming vehicle
+        _vehicle_variables(ds, rec)
     if rec.final_wake is not None:
         w = np.asarray(rec.final_wake).reshape(-1, 3)
         ds["wake_x"] = ("vortex", w[:, 0], {"units": "m", "long_name":
@@ -85,6 +87,42 @@ def record_dataset(rec, case_dict: dict, status: str = "completed", message: str
                      "git_hash": git_hash(), "config": json.dumps(case_dict),
                      "conventions": "docs/conventions.md (inertial x right, y up, CCW +)"})
     return ds
+
+
+def _vehicle_variables(ds, rec) -> None:
+    """theta_te, whole-vehicle loads, and the body outline and wake at the snapshot times."""
+    ds["theta_te"] = ("time", np.asarray(rec.theta_te, dtype=float),
+                      {"units": "rad", "long_name": "trailing-edge deflection, + toward +y_body"})
+    span = rec.span
+    for k, long in (("fx", "pressure force on the vehicle, inertial x (per-span force x span)"),
+                    ("fy", "pressure force on the vehicle, inertial y (per-span force x span)")):
+        ds[k].attrs.update({"units": "N", "long_name": long, "span": span})
+    ds["moment"].attrs.update({"units": "N m", "long_name": "pressure moment on the vehicle "
+                               "about its centre of mass, CCW positive", "span": span})
+    for k in ("cx", "cy", "cm"):
+        ds[k].attrs["span"] = span
+    ds.attrs["span_m"] = span
+    if rec.added_mass_body is not None:
+        ds.attrs["added_mass_body"] = json.dumps(np.asarray(rec.added_mass_body).tolist())
+    if rec.snapshots:
+        ts = np.array([t for t, _, _ in rec.snapshots])
+        outl = np.stack([o for _, o, _ in rec.snapshots])
+        mmax = max(len(w) for _, _, w in rec.snapshots)
+        wk = np.full((len(ts), max(mmax, 1), 3), np.nan)
+        for i, (_, _, w) in enumerate(rec.snapshots):
+            wk[i, : len(w)] = w
+        ds["outline_x"] = (("snapshot", "node"), outl[..., 0],
+                           {"units": "m", "long_name": "body outline nodes, inertial x"})
+        ds["outline_y"] = (("snapshot", "node"), outl[..., 1],
+                           {"units": "m", "long_name": "body outline nodes, inertial y"})
+        ds["snapshot_wake_x"] = (("snapshot", "wake_slot"), wk[..., 0],
+                                 {"units": "m", "long_name": "shed vortex x (NaN: unused slot)"})
+        ds["snapshot_wake_y"] = (("snapshot", "wake_slot"), wk[..., 1],
+                                 {"units": "m", "long_name": "shed vortex y (NaN: unused slot)"})
+        ds["snapshot_wake_gamma"] = (("snapshot", "wake_slot"), wk[..., 2],
+                                     {"units": "m2 s-1", "long_name": "shed vortex circulation"})
+        ds.coords["snapshot_time"] = ("snapshot", ts, {"units": "s",
+                                      "long_name": "time of the snapshot"})
 
 
 def write_atomic_netcdf(ds, path: str | Path) -> Path:
@@ -124,4 +162,9 @@ def summary(rec, status: str = "completed", message: str = "") -> dict:
             "max_residual_kutta": float(a["residual_kutta"].max()),
             "n_vortices": int(a["n_vortices"][-1]) + 1,
         })
+        if "theta_te" in a:
+            out.update({"speed_end": float(np.hypot(a["u"][-1], a["v"][-1])),
+                        "heading_end_deg": float(np.degrees(np.arctan2(a["v"][-1],
+                                                                       a["u"][-1]))),
+                        "span": float(rec.span)})
     return out

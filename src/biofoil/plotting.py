@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -62,3 +63,53 @@ def validation_plots(results, out: Path) -> list[Path]:
             plt.close(fig)
             files.append(p)
     return files
+
+
+def plot_run(netcdf: Path, out: Path) -> Path:
+    """Trajectory of the reference point, body outlines at the snapshot times and the wake
+    (vortices coloured by sign), in chords; plus theta_TE and the lateral force over time."""
+    import xarray as xr
+
+    plt = _plt()
+    with xr.open_dataset(netcdf, engine="h5netcdf") as ds:
+        cfg = json.loads(ds.attrs.get("config", "{}"))
+        c = float(cfg.get("body", {}).get("chord", 1.0))
+        t = ds["time"].values
+        x, y = ds["x"].values / c, ds["y"].values / c
+        has_te = "theta_te" in ds
+        fig, axes = plt.subplots(1, 2 if has_te else 1, figsize=(12 if has_te else 7, 5),
+                                 squeeze=False)
+        ax = axes[0, 0]
+        ax.plot(x, y, "k-", lw=1.2, label="reference point")
+        if "outline_x" in ds:
+            for i in range(ds.sizes["snapshot"]):
+                ax.fill(ds["outline_x"].values[i] / c, ds["outline_y"].values[i] / c,
+                        fc="tab:blue", ec="navy", alpha=0.35, lw=0.8)
+            wx = ds["snapshot_wake_x"].values[-1] / c
+            wy = ds["snapshot_wake_y"].values[-1] / c
+            wg = ds["snapshot_wake_gamma"].values[-1]
+        elif "wake_x" in ds:
+            wx, wy, wg = ds["wake_x"].values / c, ds["wake_y"].values / c, ds["wake_gamma"].values
+        else:
+            wx = wy = wg = np.zeros(0)
+        ok = np.isfinite(wx)
+        if ok.any():
+            ax.scatter(wx[ok], wy[ok], s=4, c=np.sign(wg[ok]), cmap="coolwarm", vmin=-1, vmax=1,
+                       label="wake (red CCW, blue CW)")
+        ax.set(xlabel="x / c", ylabel="y / c", aspect="equal",
+               title=f"{Path(netcdf).name}: trajectory, outlines, wake")
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(alpha=0.3)
+        if has_te:
+            ax2 = axes[0, 1]
+            ax2.plot(t, np.degrees(ds["theta_te"].values), label="theta_TE [deg]")
+            ax2.plot(t, np.degrees(ds["theta"].values), label="pitch [deg]")
+            ax2.plot(t, 100 * ds["y"].values / c, label="100 y / c")
+            ax2.set(xlabel="t [s]")
+            ax2.legend()
+            ax2.grid(alpha=0.3)
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
