@@ -155,3 +155,59 @@ def test_validate_full_passes_and_reports_deviations(tmp_path):
                                                  "steady", "kelvin"}
     assert all("deviation" in k for c in rep["cases"] for k in c["checks"])
     assert (tmp_path / "cylinder.png").exists() and (tmp_path / "plunge_convergence.csv").exists()
+
+
+FREE = (EXAMPLES / "training_case.toml").read_text().replace("t_end = 1.75", "t_end = 0.4")
+
+
+def test_free_swimming_run_and_plot(tmp_path):
+    out = tmp_path / "train.nc"
+    p = biofoil("run", _case(tmp_path, FREE), "-o", out, "--json")
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["status"] == "completed" and s["steps_recorded"] == 160
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    for v in ["u", "v", "omega", "theta_te", "fx", "fy", "moment", "outline_x", "outline_y",
+              "snapshot_wake_x", "snapshot_time"]:
+        assert v in ds and "units" in ds[v].attrs, v
+    assert ds["fx"].attrs["units"] == "N"
+    assert ds.sizes["snapshot"] == 8 and ds.sizes["node"] == 41
+    np.testing.assert_allclose(np.degrees(ds["theta_te"].values[-1]), 10.0 * (0.4 - 0.25) / 0.25)
+    png = tmp_path / "train.png"
+    p = biofoil("plot", out, "-o", png)
+    assert p.returncode == 0 and png.stat().st_size > 10_000
+
+
+BAD_FREE = [
+    ("[vehicle]\nmass = -1\n", "vehicle.mass"),
+    ("[vehicle]\ncg_c = 1.5\n", "vehicle.cg_c"),
+    ("[vehicle]\nx1_c = 0.8\nx2_c = 0.5\n", "x2_c"),
+    ("[vehicle]\ncoupling = 'magic'\n", "vehicle.coupling"),
+    ("[vehicle]\nwings = 2\n", "vehicle.wings: unknown key"),
+    ("[initial]\nspeed = -1\n", "initial.speed"),
+    ("[schedule]\ntimes = [0, 0.1]\ntheta_te_deg = [0, 30]\n", "max_te_rate_deg_s"),
+    ("[schedule]\ntimes = [0, 1]\ntheta_te_deg = [0, 45]\n", "max_te_deg"),
+    ("[schedule]\ntimes = [0, 1]\ntheta_te_deg = [0]\n", "same non-zero length"),
+    ("[schedule]\ntimes = [1, 0]\ntheta_te_deg = [0, 1]\n", "strictly increasing"),
+    ("[vehicle]\nmass = 1\n[motion]\nkind = 'surge'\n", "takes no [motion]"),
+]
+
+
+@pytest.mark.parametrize("text,needle", BAD_FREE)
+def test_bad_free_input_exit_2(tmp_path, text, needle):
+    out = tmp_path / "o.nc"
+    p = biofoil("run", _case(tmp_path, text), "-o", out)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    assert needle in p.stderr and "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_free_divergence_exit_3_keeps_partial(tmp_path):
+    text = FREE.replace('coupling = "added-mass"', 'coupling = "explicit"')
+    out = tmp_path / "o.nc"
+    p = biofoil("run", _case(tmp_path, text), "-o", out)
+    assert p.returncode == 3
+    assert "diverged at step" in p.stderr and "Traceback" not in p.stderr
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds.attrs["status"] == "diverged" and ds.sizes["time"] > 5

@@ -135,4 +135,5 @@ def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None)
 
 def _finish(rec: FreeRecord, flow: UnsteadyFlow) -> FreeRecord:
     rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
+    rec.vortices_moved = flow.vortices_moved
     return rec

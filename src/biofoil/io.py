@@ -85,7 +85,8 @@ def record_dataset(rec, case_dict: dict, status: str = "completed", message: str
     ds.attrs.update({"title": "biofoil unsteady panel-method run", "status": status,
                      "message": message, "biofoil_version": __version__,
                      "git_hash": git_hash(), "config": json.dumps(case_dict),
-                     "conventions": "docs/conventions.md (inertial x right, y up, CCW +)"})
+                     "conventions": "docs/conventions.md (inertial x right, y up, CCW +)",
+                     "vortices_moved_out_of_body": int(rec.vortices_moved)})
     return ds
 
 
@@ -161,6 +162,7 @@ def summary(rec, status: str = "completed", message: str = "") -> dict:
             "max_residual_normal": float(a["residual_normal"].max()),
             "max_residual_kutta": float(a["residual_kutta"].max()),
             "n_vortices": int(a["n_vortices"][-1]) + 1,
+            "vortices_moved_out_of_body": int(rec.vortices_moved),
         })
         if "theta_te" in a:
             out.update({"speed_end": float(np.hypot(a["u"][-1], a["v"][-1])),

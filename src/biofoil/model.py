@@ -22,7 +22,7 @@ from .geometry import Panels
 from .kinematics import Pose
 from .loads import dphi_dt, integrate_loads, pressure_coefficient
 from .panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
-from .wake import Wake, shed_and_convect
+from .wake import Wake, keep_out_of_body, shed_and_convect
 
 
 def rotation(theta: float) -> np.ndarray:
@@ -71,6 +71,7 @@ class UnsteadyFlow:
         self.tol = tol
         self.max_iter = max_iter
         self.wake = Wake()
+        self.vortices_moved = 0  # free vortices pushed out of the body so far (wake.py)
         self.gamma_bound = 0.0
         self._phi_hist: list[np.ndarray] = []
         self._guess_body: tuple[float, float] | None = None  # (Delta, angle in body frame)
@@ -113,6 +114,8 @@ class UnsteadyFlow:
         """On return: the N + 3 unknowns satisfy no penetration, Kelvin and the unsteady Kutta
         condition; Cp by Eq. 5 and the loads per unit span are computed."""
         body = self.place(pose, shape_velocity)
+        self.wake, moved = keep_out_of_body(self.wake, body.panels, self.core)
+        self.vortices_moved += moved
         guess = None
         if self._guess_body is not None:
             guess = (self._guess_body[0], self._guess_body[1] + pose.theta)

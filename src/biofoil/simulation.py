@@ -56,6 +56,7 @@ class Record:
     residual_wake: list = field(default_factory=list)
     n_vortices: list = field(default_factory=list)
     final_wake: np.ndarray | None = None
+    vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
 
     def add(self, r: StepResult, n_vort: int) -> None:
         p = r.pose
@@ -145,6 +146,7 @@ def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
         if progress is not None:
             progress(k, n)
     rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
+    rec.vortices_moved = flow.vortices_moved
     if keep_flow:
         rec.flow = flow  # type: ignore[attr-defined]
     return rec

@@ -72,3 +72,38 @@ def shed_and_convect(panels: Panels, sol: Instant, wake: Wake, core: float, dt: 
         u[:-1] += vortex_panel_velocity(a, b, sol.gamma_w, wake.pos)
     return Wake(pts + dt * u, np.append(wake.gamma, sol.wake_panel_circulation),
                 np.append(sol.beta, np.nan))
+
+
+def keep_out_of_body(wake: Wake, panels: Panels, margin: float) -> tuple[Wake, int]:
+    """Move every free vortex that lies inside the body (or closer than ``margin`` to its
+    surface from inside) to the nearest surface point plus ``margin`` along the outward
+    normal, so no vortex ever sits inside the body and spikes the surface velocities. Its
+    circulation is unchanged (Kelvin holds). Returns the new wake and how many moved."""
+    if wake.m == 0:
+        return wake, 0
+    nodes = panels.nodes
+    lo, hi = nodes.min(axis=0), nodes.max(axis=0)
+    cand = np.nonzero(np.all((wake.pos >= lo) & (wake.pos <= hi), axis=1))[0]
+    if len(cand) == 0:
+        return wake, 0
+    p = wake.pos[cand]
+    a, b = nodes[:-1], nodes[1:]
+    # crossing-number point-in-polygon test
+    ya, yb = a[:, 1], b[:, 1]
+    py = p[:, 1][:, None]
+    straddle = (ya <= py) != (yb <= py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xint = a[:, 0] + (py - ya) * (b[:, 0] - a[:, 0]) / (yb - ya)
+    inside = (np.sum(straddle & (p[:, 0][:, None] < xint), axis=1) % 2) == 1
+    if not inside.any():
+        return wake, 0
+    q = p[inside]
+    d = b - a
+    tt = np.clip(np.einsum("pnk,nk->pn", q[:, None, :] - a[None], d) / np.einsum("nk,nk->n",
+                                                                                d, d), 0, 1)
+    proj = a[None] + tt[..., None] * d[None]
+    j = np.argmin(np.sum((q[:, None, :] - proj) ** 2, axis=2), axis=1)
+    k = np.arange(len(q))
+    new = wake.pos.copy()
+    new[cand[inside]] = proj[k, j] + margin * panels.normal[j]
+    return Wake(new, wake.gamma, wake.beta), int(inside.sum())

@@ -83,3 +83,16 @@ def test_bad_dat_files(tmp_path, text, msg):
 def test_missing_dat(tmp_path):
     with pytest.raises(GeometryError, match="cannot read"):
         read_selig(tmp_path / "nope.dat")
+
+
+def test_vortex_inside_body_is_moved_out():
+    from biofoil.wake import Wake, keep_out_of_body
+
+    pan = Panels.from_nodes(naca4("0012", 40))
+    pos = np.array([[0.3, 0.0], [0.3, 0.2], [0.5, 0.01], [-0.1, 0.0]])
+    w, moved = keep_out_of_body(Wake(pos, np.array([1.0, -2.0, 3.0, 4.0]), np.zeros(4)), pan, 0.01)
+    assert moved == 2
+    np.testing.assert_array_equal(w.pos[[1, 3]], pos[[1, 3]])  # outside: untouched
+    np.testing.assert_array_equal(w.gamma, [1.0, -2.0, 3.0, 4.0])  # circulation kept
+    w2, again = keep_out_of_body(w, pan, 0.01)
+    assert again == 0  # now all outside
