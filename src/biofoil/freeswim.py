@@ -25,6 +25,7 @@ from .model import UnsteadyFlow
 from .panel import SolverError
 from .simulation import Record, SimulationDiverged
 from .vehicle import Schedule, VertebraBody
+from .wake import fluid_impulse
 
 
 def neutral_span(mass: float, rho: float, area: float) -> float:
@@ -38,6 +39,8 @@ class FreeRecord(Record):
 
     span: float = 1.0
     theta_te: list = field(default_factory=list)
+    impulse_x: list = field(default_factory=list)   # body + fluid impulse, whole span [N s]
+    impulse_y: list = field(default_factory=list)
     snapshots: list = field(default_factory=list)  # (t, outline (N+1, 2), wake (M, 3))
     added_mass_body: np.ndarray | None = None      # whole span, about the cg, undeformed
 
@@ -113,6 +116,9 @@ def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None)
         if k % case.output.every == 0 or k == n:
             rec.add(r, flow.wake.m)
             rec.theta_te.append(th_te)
+            pf = span * fluid_impulse(r.panels, r.sol, flow.wake, s.rho)
+            rec.impulse_x.append(rigid.mass * state.u + pf[0])
+            rec.impulse_y.append(rigid.mass * state.v + pf[1])
             # the recorded force is the whole vehicle's (per-span loads times the span)
             rec.fx[-1], rec.fy[-1], rec.moment[-1] = force[0], force[1], moment
         while snaps and snaps[0] <= t + 0.5 * dt:

@@ -94,6 +94,10 @@ def _vehicle_variables(ds, rec) -> None:
     """theta_te, whole-vehicle loads, and the body outline and wake at the snapshot times."""
     ds["theta_te"] = ("time", np.asarray(rec.theta_te, dtype=float),
                       {"units": "rad", "long_name": "trailing-edge deflection, + toward +y_body"})
+    for k in ("impulse_x", "impulse_y"):
+        ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float),
+                 {"units": "N s", "long_name": f"total impulse of body plus fluid (wake "
+                  f"included), inertial {k[-1]}; conserved for a free body"})
     span = rec.span
     for k, long in (("fx", "pressure force on the vehicle, inertial x (per-span force x span)"),
                     ("fy", "pressure force on the vehicle, inertial y (per-span force x span)")):

@@ -107,3 +107,20 @@ def keep_out_of_body(wake: Wake, panels: Panels, margin: float) -> tuple[Wake, i
     new = wake.pos.copy()
     new[cand[inside]] = proj[k, j] + margin * panels.normal[j]
     return Wake(new, wake.gamma, wake.beta), int(inside.sum())
+
+
+def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.ndarray:
+    """Impulse of the fluid per unit span [kg m/s per m], inertial frame (Wu 1981; Saffman,
+    *Vortex Dynamics*, 1992, section 3.2): rho (sum_j Gamma_j (y_j, -x_j) over the wake panel
+    and the shed vortices + closed-surface integral of x cross (n cross q) with q the exterior
+    velocity and n the body's outward normal). Checked against M_a U for potential flow."""
+    nq = panels.normal[:, 0] * sol.q[:, 1] - panels.normal[:, 1] * sol.q[:, 0]
+    p = np.array([np.sum(panels.mid[:, 1] * nq * panels.length),
+                  -np.sum(panels.mid[:, 0] * nq * panels.length)])
+    if wake.m:
+        p += np.array([np.sum(wake.gamma * wake.pos[:, 1]), -np.sum(wake.gamma * wake.pos[:, 0])])
+    if sol.delta > 0.0:
+        a, b = sol.wake_panel
+        m = 0.5 * (a + b)
+        p += sol.wake_panel_circulation * np.array([m[1], -m[0]])
+    return rho * p
