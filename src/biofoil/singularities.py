@@ -159,30 +159,37 @@ def blob_velocity_np(src, strength, core, targets):
 
 
 @njit(parallel=True, **_JIT)
-def _blob_velocity_nb(src, strength, core2, targets, out):
-    m = src.shape[0]
-    for i in prange(targets.shape[0]):
-        tx = targets[i, 0]
-        ty = targets[i, 1]
+def _blob_velocity_nb(sx, sy, strength, core2, tx, ty, ou, ov):
+    # structure of arrays and no stores in the inner loop, so that it vectorises (SIMD)
+    m = sx.shape[0]
+    for i in prange(tx.shape[0]):
+        xi = tx[i]
+        yi = ty[i]
         u = 0.0
         v = 0.0
         for j in range(m):
-            dx = tx - src[j, 0]
-            dy = ty - src[j, 1]
+            dx = xi - sx[j]
+            dy = yi - sy[j]
             w = strength[j] / (dx * dx + dy * dy + core2)
             u -= w * dy
             v += w * dx
-        out[i, 0] = u / (2.0 * math.pi)
-        out[i, 1] = v / (2.0 * math.pi)
+        ou[i] = u / (2.0 * math.pi)
+        ov[i] = v / (2.0 * math.pi)
 
 
 def blob_velocity(src, strength, core, targets):
-    """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; see :func:`blob_velocity_np`)."""
-    out = np.zeros((len(targets), 2))
-    if len(src) and len(targets):
-        _blob_velocity_nb(np.ascontiguousarray(src), np.ascontiguousarray(strength, float),
-                          float(core) ** 2, np.ascontiguousarray(targets), out)
-    return out
+    """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; see :func:`blob_velocity_np`).
+    With ``targets is src`` this is the wake acting on itself (the self term is zero)."""
+    p = len(targets)
+    if len(src) == 0 or p == 0:
+        return np.zeros((p, 2))
+    ou = np.empty(p)
+    ov = np.empty(p)
+    _blob_velocity_nb(np.ascontiguousarray(src[:, 0]), np.ascontiguousarray(src[:, 1]),
+                      np.ascontiguousarray(strength, float), float(core) ** 2,
+                      np.ascontiguousarray(targets[:, 0]), np.ascontiguousarray(targets[:, 1]),
+                      ou, ov)
+    return np.column_stack([ou, ov])
 
 
 def vortex_panel_velocity(a, b, gamma, points):
@@ -191,3 +198,4 @@ def vortex_panel_velocity(a, b, gamma, points):
     nodes = np.array([a, b], dtype=float)
     _, uv = panel_influence(nodes, np.atleast_2d(points))
     return gamma * uv[:, 0, :]
+
