@@ -177,6 +177,33 @@ def plot(netcdf: Path = typer.Argument(..., help="NetCDF written by `biofoil run
         typer.echo(f"wrote {out}")
 
 
+@app.command()
+def bench(json_out: bool = typer.Option(False, "--json", help="Print the figures as JSON"),
+          quick: bool = typer.Option(False, "--quick", help="Smaller sizes, fewer repeats"),
+          output: Path | None = typer.Option(None, "-o", "--output", help="Also write JSON"),
+          quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Speed benchmarks: wake kernel, step time, reference run, training cases."""
+    if output is not None:
+        _check_writable(output)
+    from .bench import run_bench
+
+    def prog(msg):
+        if not quiet and not json_out:
+            typer.echo(f"  bench: {msg}", err=True)
+
+    res = run_bench(quick=quick, progress=prog)
+    text = json.dumps(res, indent=2)
+    if output is not None:
+        output.write_text(text)
+    if json_out:
+        typer.echo(text)
+    else:
+        for k, v in res["vs_targets"].items():
+            if k != "note":
+                t = res["targets"].get(k)
+                typer.echo(f"{k}: {v:.4g}" + (f" (target {t:g})" if t is not None else ""))
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

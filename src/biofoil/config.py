@@ -111,6 +111,9 @@ class Solver(_Strict):
     tol: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-10
     max_iter: Annotated[int, Field(ge=1, le=10000)] = 200
     max_steps: Annotated[int, Field(ge=1)] = 2_000_000
+    # wake panel when the Basu-Hancock iteration finds no fixed point: stop (exit 3), or lay it
+    # along the trailing edge's kinematic path and go on (counted in the outputs)
+    wake_fallback: Literal["fail", "kinematic"] = "fail"
 
 
 class Output(_Strict):
@@ -207,6 +210,7 @@ class FreeSolver(Solver):
     dt: PosFloat = 0.0025
     t_end: PosFloat = 1.75
     max_speed_factor: Annotated[float, Field(gt=1)] = 10.0  # divergence: speed > factor x initial
+    wake_fallback: Literal["fail", "kinematic"] = "kinematic"  # violent tail reversals
 
 
 class FreeOutput(Output):

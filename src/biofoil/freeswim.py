@@ -86,7 +86,7 @@ def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None)
     ref = np.array([case.vehicle.cg_c * c, 0.0])
     flow = UnsteadyFlow(vb.contour(sched.angle(0.0)), ref, s.dt, s.core_c * c,
                         lifting=case.body.lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
-                        max_iter=s.max_iter)
+                        max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic")
     step = COUPLINGS[case.vehicle.coupling]
     rec = FreeRecord(c, case.u_ref, s.rho, case.vehicle.cg_c, span=span)
     rec.added_mass_body = span * added_mass(flow.body_panels, flow.mats, ref, s.rho)

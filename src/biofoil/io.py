@@ -40,6 +40,8 @@ _VARS = {
     "residual_kutta": ("1", "unsteady Kutta residual / q^2 scale"),
     "residual_wake": ("1", "last relative change of the wake-panel iteration"),
     "n_vortices": ("1", "number of shed vortices before the step"),
+    "wake_fallback": ("1", "1 where the wake-panel iteration found no fixed point and the "
+                      "kinematic wake panel was used"),
 }
 
 
@@ -167,6 +169,7 @@ def summary(rec, status: str = "completed", message: str = "") -> dict:
             "max_residual_kutta": float(a["residual_kutta"].max()),
             "n_vortices": int(a["n_vortices"][-1]) + 1,
             "vortices_moved_out_of_body": int(rec.vortices_moved),
+            "wake_fallback_steps": int(a["wake_fallback"].sum()),
         })
         if "theta_te" in a:
             out.update({"speed_end": float(np.hypot(a["u"][-1], a["v"][-1])),

@@ -61,7 +61,7 @@ class UnsteadyFlow:
 
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
                  lifting: bool = True, u_ref: float = 1.0, rho: float = 1000.0,
-                 tol: float = 1e-10, max_iter: int = 50):
+                 tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False):
         self.ref_point = np.asarray(ref_point, dtype=float)
         self.dt = float(dt)
         self.core = float(core)
@@ -70,6 +70,7 @@ class UnsteadyFlow:
         self.rho = float(rho)
         self.tol = tol
         self.max_iter = max_iter
+        self.wake_fallback = bool(wake_fallback)
         self.wake = Wake()
         self.vortices_moved = 0  # free vortices pushed out of the body so far (wake.py)
         self.gamma_bound = 0.0
@@ -121,7 +122,7 @@ class UnsteadyFlow:
             guess = (self._guess_body[0], self._guess_body[1] + pose.theta)
         sol = solve_instant(body, self.mats, self.wake.pos, self.wake.gamma, self.wake.beta,
                             self.gamma_bound, self.dt, self.core, guess, self.lifting,
-                            self.tol, self.max_iter)
+                            self.tol, self.max_iter, self.wake_fallback)
         self._phi_hist = (self._phi_hist + [sol.phi])[-3:]
         cp = pressure_coefficient(sol.q, body.v_cp, dphi_dt(self._phi_hist, self.dt), self.u_ref)
         pan = body.panels

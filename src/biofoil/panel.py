@@ -188,6 +188,7 @@ class Instant:
     residual_normal: float   # max |normal velocity error| / velocity scale
     residual_kutta: float    # |Kutta equation| / q^2 scale
     residual_wake: float     # last relative change of (Delta, theta) in the iteration
+    wake_fallback: bool = False  # the iteration did not converge: kinematic wake panel
 
     @property
     def wake_panel(self) -> tuple[np.ndarray, np.ndarray]:
@@ -217,13 +218,17 @@ def solve_instant(
     lifting: bool = True,
     tol: float = 1e-10,
     max_iter: int = 50,
+    fallback: bool = False,
 ) -> Instant:
     """Solve the N + 3 unknowns at one instant (paper Fig. 2).
 
     ``vortex_*`` are the free (shed) vortices with their unwrapped body-frame angles from the
     previous step (new ones carry NaN and are initialised here). ``gamma_prev`` is
     Gamma_{k-1}. ``guess`` = (Delta, theta_w) to start the wake-panel iteration from
-    (None: trailing-edge bisector, length |v_te| dt).
+    (None: trailing-edge bisector, length |v_te| dt). ``fallback``: when the iteration does
+    not converge, lay the wake panel along the kinematic relative velocity of the trailing
+    edge instead of failing (``Instant.wake_fallback`` says so; residual_wake keeps the last
+    iteration's change).
     """
     pan = body.panels
     nrm, tan = pan.normal, pan.tangent
@@ -241,6 +246,7 @@ def solve_instant(
         gamma, gamma_w, delta, theta_w = 0.0, 0.0, 0.0, 0.0
         Cn = Ct = np.zeros(pan.n)
         it, res_w, res_k = 0, 0.0, 0.0
+        fallback_used = False
     else:
         if guess is None:
             e = pan.te_bisector()
@@ -259,34 +265,39 @@ def solve_instant(
         dref = max(delta, 1e-12)
         r_old = None
         relax = 1.0
-        for it in range(1, max_iter + 1):  # noqa: B007 (it is reported)
+
+        def kutta_pass(delta, theta_w):
+            """Eqs. 1-2 for a given wake panel: sigma = sa + gamma sb, q = qa + gamma qb."""
             e = np.array([np.cos(theta_w), np.sin(theta_w)])
-            b = te + delta * e
-            Cw = panel_influence(np.array([te, b]), pan.mid)[1][:, 0, :]  # unit wake panel
+            Cw = panel_influence(np.array([te, te + delta * e]), pan.mid)[1][:, 0, :]
             Cn = np.einsum("ik,ik->i", Cw, nrm)
             Ct = np.einsum("ik,ik->i", Cw, tan)
-            # sigma = sa + gamma sb, tangential relative velocity q = qa + gamma qb
             sa = lu_solve(mats.lu, Vn - Fn - (gamma_prev / delta) * Cn)
             sb = lu_solve(mats.lu, -(mats.Bn - (P / delta) * Cn))
             qa = mats.At @ sa + (gamma_prev / delta) * Ct + Ft - Vt
             qb = mats.At @ sb + mats.Bt - (P / delta) * Ct
             gamma = _kutta_root(qa[0], qb[0], qa[-1], qb[-1], P, gamma_prev, dt)
-            sigma = sa + gamma * sb
-            gamma_w = (gamma_prev - gamma * P) / delta
+            return e, Cn, Ct, qa, qb, gamma, sa + gamma * sb, (gamma_prev - gamma * P) / delta
+
+        fallback_used = False
+        for it in range(1, max_iter + 1):  # noqa: B007 (it is reported)
+            e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
             # velocity at the wake-panel midpoint (its own contribution is zero there)
             mpt = (te + 0.5 * delta * e)[None, :]
             qm = panels_velocity(pan.nodes, sigma, np.full(pan.n, gamma), mpt)[0]
             qm += blob_velocity(vortex_pos, vortex_gamma, core, mpt)[0]
             w = qm - body.v_te
             d_new = float(np.hypot(*w)) * dt
-            th_new = _clamp_to_exterior(float(np.arctan2(w[1], w[0])), bis, half_ext, theta_w)
+            th_raw = float(np.arctan2(w[1], w[0]))
+            th_new = _clamp_to_exterior(th_raw, bis, half_ext, theta_w)
+            clamped = th_new != th_raw
             # residual of the fixed point (Delta / Delta_ref, theta)
             r = np.array([(d_new - delta) / dref,
                           np.remainder(th_new - theta_w + np.pi, TWO_PI) - np.pi])
             res_w = float(np.abs(r).max())
             if not np.isfinite(res_w):
                 raise SolverError("wake-panel iteration produced non-finite values")
-            if res_w <= tol:
+            if res_w <= tol and not clamped:
                 break
             # Aitken-relaxed fixed-point update (Irons & Tuck 1969)
             if r_old is not None:
@@ -296,11 +307,22 @@ def solve_instant(
                     relax = float(np.clip(-relax * (r_old @ dr) / den, 0.05, 1.0))
             r_old = r
             delta = max(delta + relax * r[0] * dref, 1e-3 * dref)
-            theta_w = _clamp_to_exterior(theta_w + relax * r[1], bis, half_ext)
+            # flow into the wedge: keep the panel on the sector edge while its length
+            # iterates; a fixed point there (the panel wrapped round a surface) is rejected
+            theta_w = th_new if clamped else _clamp_to_exterior(theta_w + relax * r[1], bis,
+                                                                 half_ext)
         else:
-            raise SolverError(
-                f"wake-panel iteration did not converge in {max_iter} iterations "
-                f"(last relative change {res_w:.2e})")
+            if not fallback:
+                raise SolverError(
+                    f"wake-panel iteration did not converge in {max_iter} iterations "
+                    f"(last relative change {res_w:.2e})")
+            # no consistent wake panel (violent trailing-edge motion): lay it along the path
+            # of the trailing edge through the fluid, the kinematic relative velocity
+            wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :])[0] - body.v_te
+            theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
+            delta = max(float(np.hypot(*wk)) * dt, 1e-6 * P)
+            e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
+            fallback_used = True
         q0 = qa[0] + gamma * qb[0]
         qN = qa[-1] + gamma * qb[-1]
         res_k = abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
@@ -322,7 +344,7 @@ def solve_instant(
                                        vortex_beta, core, te, delta, theta_w, gamma_w)
 
     return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
-                   it, res_n, res_k, res_w if lifting else 0.0)
+                   it, res_n, res_k, res_w if lifting else 0.0, fallback_used)
 
 
 def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, vortex_beta,

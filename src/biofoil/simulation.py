@@ -55,6 +55,7 @@ class Record:
     residual_kutta: list = field(default_factory=list)
     residual_wake: list = field(default_factory=list)
     n_vortices: list = field(default_factory=list)
+    wake_fallback: list = field(default_factory=list)
     final_wake: np.ndarray | None = None
     vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
 
@@ -67,7 +68,8 @@ class Record:
                           ("iterations", r.sol.iterations),
                           ("residual_normal", r.sol.residual_normal),
                           ("residual_kutta", r.sol.residual_kutta),
-                          ("residual_wake", r.sol.residual_wake), ("n_vortices", n_vort)):
+                          ("residual_wake", r.sol.residual_wake), ("n_vortices", n_vort),
+                          ("wake_fallback", float(r.sol.wake_fallback))):
             getattr(self, name).append(val)
         self.cp.append(r.cp.copy())
         self.panel_x.append(r.panels.mid[:, 0].copy())
@@ -115,7 +117,7 @@ def make_flow(case: Case) -> UnsteadyFlow:
     ref_c = reference_c(case)
     return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
                         lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
-                        max_iter=s.max_iter)
+                        max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic")
 
 
 def run_case(case: Case, progress: Callable[[int, int], None] | None = None,

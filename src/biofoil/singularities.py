@@ -34,6 +34,21 @@ from numba import njit, prange
 
 TWO_PI = 2.0 * np.pi
 _JIT = dict(cache=True, fastmath=True, error_model="numpy")
+_REFERENCE = False  # True: the public kernels dispatch to their NumPy references (benchmarks)
+
+
+class reference_kernels:
+    """Context manager: run the solver on the NumPy reference kernels (for benchmarks)."""
+
+    def __enter__(self):
+        global _REFERENCE
+        self._old, _REFERENCE = _REFERENCE, True
+        return self
+
+    def __exit__(self, *exc):
+        global _REFERENCE
+        _REFERENCE = self._old
+        return False
 
 
 # --------------------------------------------------------------------------------------------
@@ -136,6 +151,9 @@ def _panels_velocity_nb(nodes, sigma, gamma, points, out):
 def panels_velocity(nodes, sigma, gamma, points):
     """Velocity (P, 2) at off-body ``points`` from source panels and per-panel vortex density
     (numba; see :func:`panels_velocity_np` for the reference and the formulas above)."""
+    if _REFERENCE:
+        return panels_velocity_np(nodes, np.asarray(sigma, float), np.asarray(gamma, float),
+                                  points)
     out = np.empty((len(points), 2))
     if len(points):
         _panels_velocity_nb(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
@@ -152,10 +170,16 @@ def blob_velocity_np(src, strength, core, targets):
     ``strength`` (M,) and core radius ``core`` [m]. NumPy reference."""
     if len(src) == 0 or len(targets) == 0:
         return np.zeros((len(targets), 2))
-    dx = targets[:, None, 0] - src[None, :, 0]
-    dy = targets[:, None, 1] - src[None, :, 1]
-    w = strength[None, :] / (TWO_PI * (dx * dx + dy * dy + core * core))
-    return np.column_stack([-(w * dy).sum(axis=1), (w * dx).sum(axis=1)])
+    out = np.empty((len(targets), 2))
+    step = max(1, 2**20 // max(len(src), 1))  # bounded temporaries
+    for k in range(0, len(targets), step):
+        t = targets[k:k + step]
+        dx = t[:, None, 0] - src[None, :, 0]
+        dy = t[:, None, 1] - src[None, :, 1]
+        w = strength[None, :] / (TWO_PI * (dx * dx + dy * dy + core * core))
+        out[k:k + step, 0] = -(w * dy).sum(axis=1)
+        out[k:k + step, 1] = (w * dx).sum(axis=1)
+    return out
 
 
 @njit(parallel=True, **_JIT)
@@ -183,6 +207,8 @@ def blob_velocity(src, strength, core, targets):
     p = len(targets)
     if len(src) == 0 or p == 0:
         return np.zeros((p, 2))
+    if _REFERENCE:
+        return blob_velocity_np(src, strength, core, targets)
     ou = np.empty(p)
     ov = np.empty(p)
     _blob_velocity_nb(np.ascontiguousarray(src[:, 0]), np.ascontiguousarray(src[:, 1]),

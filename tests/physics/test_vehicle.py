@@ -167,22 +167,24 @@ def _end(dt, n):
     a = _free(EXAMPLE, t_end=1.75, solver={"dt": dt}, body={"n_panels": n}).arrays()
     imp = np.column_stack([a["impulse_x"], a["impulse_y"]])
     drift = float(np.hypot(*(imp[-1] - imp[0])) / np.hypot(*imp[0]))
-    return np.array([a["x"][-1], a["y"][-1]]), a["theta"][-1], drift
+    return np.array([a["x"][-1], a["y"][-1]]), a["theta"][-1], drift, int(a["wake_fallback"].sum())
 
 
 def test_convergence_of_the_example_schedule():
     """Position and heading converge in dt and in panels; the total impulse of body plus fluid
-    (wake included), which a free body conserves, drifts less as both are refined. (At 80
-    panels dt = 0.0025 s fails in the wake-panel iteration at the -120 deg/s tail reversal,
-    so the panel refinement is taken at dt = 0.00125 s.)"""
-    p0, t0, d0 = _end(0.0025, 40)
-    p1, t1, _ = _end(0.00125, 40)
-    p2, t2, d2 = _end(0.00125, 80)
+    (wake included), which a free body conserves, drifts less as both are refined. At 80
+    panels the -120 deg/s tail reversal has no consistent Basu-Hancock wake panel for a step
+    or two; the kinematic fallback is used there (counted)."""
+    p0, t0, d0, f0 = _end(0.0025, 40)
+    p1, t1, _, _ = _end(0.00125, 40)
+    p2, t2, _, f2 = _end(0.0025, 80)
+    _, _, d3, _ = _end(0.00125, 80)
     disp = np.hypot(*p0)
     assert np.hypot(*(p1 - p0)) / disp < 0.01                # dt 0.0025 -> 0.00125
-    assert np.hypot(*(p2 - p1)) / disp < 0.01                # 40 -> 80 panels
-    assert abs(t1 - t0) < np.radians(0.5) and abs(t2 - t1) < np.radians(0.5)
-    assert d2 < 0.7 * d0 and d0 < 0.1
+    assert np.hypot(*(p2 - p0)) / disp < 0.01                # 40 -> 80 panels
+    assert abs(t1 - t0) < np.radians(0.5) and abs(t2 - t0) < np.radians(0.5)
+    assert d3 < 0.7 * d0 and d0 < 0.1
+    assert f0 == 0 and f2 <= 3
 
 
 def test_fig8_transient_moves_opposite_then_turns():

@@ -1,0 +1,180 @@
+"""`biofoil bench`: speed figures measured side by side with the NumPy reference kernels in the
+same run (issue [speed]). Every figure is the minimum over repeats of the median of a few
+timings. Targets (2-core machine) are reported beside the measurements."""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from . import __version__
+from .io import git_hash
+
+TARGETS = {
+    "wake_kernel_pairs_per_s_M5000": 5.0e9,
+    "wake_kernel_speedup_vs_numpy_M5000": 50.0,
+    "reference_run_s_direct": 10.0,
+    "training_case_s": 0.15,
+    "non_wake_step_us_40_panels": 100.0,
+}
+
+
+def _timeit(fn, repeats: int, inner: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        ts = []
+        for _ in range(inner):
+            t = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t)
+        best = min(best, statistics.median(ts))
+    return best
+
+
+def _host() -> dict:
+    import numba
+
+    return {"node": platform.node(), "machine": platform.machine(),
+            "processor": platform.processor(), "cpu_count": os.cpu_count(),
+            "numba_threads": numba.get_num_threads(), "python": platform.python_version(),
+            "numpy": np.__version__, "numba": numba.__version__}
+
+
+def wake_kernel(ms, repeats, numpy_max_m):
+    from .singularities import blob_velocity, blob_velocity_np
+
+    rows = []
+    for m in ms:
+        rng = np.random.default_rng(m)
+        pos = rng.normal(size=(m, 2))
+        g = rng.normal(size=m)
+        blob_velocity(pos[:10], g[:10], 0.01, pos[:10])  # compile outside the timing
+        t_nb = _timeit(lambda pos=pos, g=g: blob_velocity(pos, g, 0.01, pos), repeats, 3)
+        row = {"M": m, "numba_s": t_nb, "numba_pairs_per_s": m * m / t_nb}
+        if m <= numpy_max_m:
+            t_np = _timeit(lambda pos=pos, g=g: blob_velocity_np(pos, g, 0.01, pos),
+                           max(1, repeats - 1), 1)
+            row.update({"numpy_s": t_np, "numpy_pairs_per_s": m * m / t_np,
+                        "speedup": t_np / t_nb})
+        rows.append(row)
+    return rows
+
+
+def _vehicle_flow(n_panels=40, dt=0.0025):
+    from .model import UnsteadyFlow
+    from .vehicle import VertebraBody
+
+    vb = VertebraBody(n_panels=n_panels)
+    return UnsteadyFlow(vb.contour(0.0), np.array([0.12 * vb.chord, 0.0]), dt,
+                        0.02 * vb.chord, u_ref=1.0), vb
+
+
+def _synthetic_wake(m, chord=0.612):
+    """m vortices in a wavy street behind the trailing edge, zero total circulation."""
+    from .wake import Wake
+
+    s = np.linspace(0.02, 20.0, max(m, 1)) * chord
+    pos = np.column_stack([chord + s, 0.2 * chord * np.sin(s / chord)])
+    g = 0.01 * np.sin(3.0 * s / chord)
+    g -= g.mean()
+    return Wake(pos[:m], g[:m], np.full(m, np.nan))
+
+
+def step_time(ms, repeats, reference_max_m):
+    """Time of one full step (solve + shed/convect) at 40 panels with a wake of M vortices."""
+    from .kinematics import Pose
+    from .singularities import reference_kernels
+
+    rows = []
+    pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
+    for m in ms:
+        flow, _ = _vehicle_flow()
+        wake = _synthetic_wake(m)
+
+        def one(flow=flow, wake=wake):
+            flow.wake = wake
+            flow._phi_hist = []
+            flow.solve(0.0025, pose)
+            flow.advance()
+
+        one()
+        t_nb = _timeit(one, repeats, 5)
+        row = {"M": m, "numba_ms": 1e3 * t_nb}
+        if m <= reference_max_m:
+            with reference_kernels():
+                t_np = _timeit(one, max(1, repeats - 1), 2)
+            row.update({"numpy_ms": 1e3 * t_np, "speedup": t_np / t_nb})
+        rows.append(row)
+    return rows
+
+
+def reference_run(n_steps):
+    """The free-swimming reference: 40 panels, dt = 0.0025 s, a gentle turn (theta_TE 0 -> 5
+    deg over 1 s from t = 0.25 s), ``n_steps`` steps."""
+    from .config import parse_case
+    from .freeswim import run_free
+
+    case = parse_case({"schedule": {"times": [0.25, 1.25], "theta_te_deg": [0.0, 5.0]},
+                       "solver": {"dt": 0.0025, "t_end": n_steps * 0.0025},
+                       "output": {"n_snapshots": 0}})
+    t = time.perf_counter()
+    run_free(case)
+    return time.perf_counter() - t
+
+
+def training_cases(n):
+    """Wall time of ``n`` paper training cases (700 steps each), serial."""
+    from .config import parse_case
+    from .freeswim import run_free
+
+    combos = [(10, 20, -10), (-30, 0, 30), (30, 30, 30), (0, 10, 20), (-20, -10, 0),
+              (20, -10, 10), (-10, 30, 0), (0, 0, 0)][:n]
+    t = time.perf_counter()
+    for a, b, c in combos:
+        run_free(parse_case({"schedule": {"times": [0.25, 0.5, 0.75, 1.0],
+                                          "theta_te_deg": [0.0, a, b, c]},
+                             "output": {"n_snapshots": 0}}))
+    return time.perf_counter() - t
+
+
+def run_bench(quick: bool = False, progress=None) -> dict:
+    """All benchmark figures as a dict (JSON-ready)."""
+    def note(msg):
+        if progress:
+            progress(msg)
+
+    reps = 2 if quick else 3
+    out = {"biofoil_version": __version__, "git_hash": git_hash(), "host": _host(),
+           "quick": quick, "method": "minimum over repeats of the median of several timings",
+           "targets": TARGETS}
+    note("wake kernel")
+    out["wake_kernel"] = wake_kernel([1000, 5000] if quick else [1000, 5000, 20000], reps,
+                                     5000 if quick else 20000)
+    note("step time")
+    out["step_time"] = step_time([0, 1000, 5000], reps, 5000)
+    note("reference run")
+    n_ref = 1000 if quick else 5000
+    out["reference_run"] = {"steps": n_ref, "wall_s_direct": reference_run(n_ref),
+                            "wall_s_approximate": None,
+                            "note": "far-wake approximation not implemented yet"}
+    note("training cases")
+    n_tc = 2 if quick else 8
+    wt = training_cases(n_tc)
+    out["training_cases"] = {"n": n_tc, "wall_s": wt, "per_case_s": wt / n_tc}
+    k5 = next((r for r in out["wake_kernel"] if r["M"] == 5000), None)
+    out["vs_targets"] = {
+        "wake_kernel_pairs_per_s_M5000": k5["numba_pairs_per_s"] if k5 else None,
+        "wake_kernel_speedup_vs_numpy_M5000": k5.get("speedup") if k5 else None,
+        "reference_run_s_direct": out["reference_run"]["wall_s_direct"] * (5000 / n_ref)
+        if quick else out["reference_run"]["wall_s_direct"],
+        "training_case_s": out["training_cases"]["per_case_s"],
+        "non_wake_step_us_40_panels": 1e3 * out["step_time"][0]["numba_ms"],
+    }
+    if quick:
+        out["vs_targets"]["note"] = ("quick: the reference-run figure is scaled linearly from "
+                                     f"{n_ref} steps and so underestimates the M^2 growth")
+    return out
