@@ -204,6 +204,103 @@ def bench(json_out: bool = typer.Option(False, "--json", help="Print the figures
                 typer.echo(f"{k}: {v:.4g}" + (f" (target {t:g})" if t is not None else ""))
 
 
+@app.command()
+def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep directory"),
+          paper: bool = typer.Option(False, "--paper", help="The paper's 343 schedules"),
+          random: int | None = typer.Option(None, "--random", help="N random schedules"),
+          seed: int = typer.Option(0, "--seed", help="Seed of --random"),
+          workers: int | None = typer.Option(None, "--workers",
+                                             help="Local processes (default: all cores; 0 = "
+                                                  "serial in this process)"),
+          scheduler: str | None = typer.Option(None, "--scheduler",
+                                               help="Dask scheduler, tcp://HOST:PORT"),
+          status_dir: Path | None = typer.Option(None, "--status", help="Report a directory"),
+          base: Path | None = typer.Option(None, "--base", help="Free-swimming case file "
+                                           "whose [vehicle]/[body]/[solver] the cases use"),
+          dt: float = typer.Option(0.0025, "--dt", help="Time step [s]"),
+          n_panels: int = typer.Option(40, "--n-panels"),
+          t_cmd0: float = typer.Option(0.5, "--t-cmd0", help="First command time [s]"),
+          dt2: float = typer.Option(0.25, "--dt2", help="Delta_T2 between commands [s]"),
+          dt1: float = typer.Option(1.0, "--dt1", help="Delta_T1 look-ahead [s]"),
+          quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Training data: simulate deflection schedules, resumable, local pool or Dask."""
+    from . import sweep as sw
+
+    if status_dir is not None:
+        if not (status_dir / "sweep.json").is_file():
+            _fail(f"{status_dir}: not a sweep directory (no sweep.json)")
+        typer.echo(json.dumps(sw.status(status_dir)))
+        return
+    if output is None:
+        _fail("--output DIR is required")
+    if paper == (random is not None):
+        _fail("choose exactly one of --paper and --random N")
+    if random is not None and random < 1:
+        _fail(f"--random: must be >= 1 (got {random})")
+    if workers is not None and workers < 0:
+        _fail(f"--workers: must be >= 0 (got {workers})")
+    for name, v in (("--dt", dt), ("--dt2", dt2), ("--dt1", dt1), ("--t-cmd0", t_cmd0)):
+        if not v > 0:
+            _fail(f"{name}: must be > 0 (got {v})")
+    if t_cmd0 < dt2:
+        _fail(f"--t-cmd0 ({t_cmd0}) must be at least --dt2 ({dt2}): the first ramp starts "
+              "one Delta_T2 earlier")
+    if n_panels < 8 or n_panels % 2:
+        _fail(f"--n-panels: must be an even number >= 8 (got {n_panels})")
+    base_d = {}
+    if base is not None:
+        from .config import ConfigError, load_toml
+
+        try:
+            base_d = {k: v for k, v in load_toml(base).items()
+                      if k in ("body", "vehicle", "solver")}
+        except ConfigError as exc:
+            _fail(str(exc))
+    spec = sw.SweepSpec(t_cmd0, dt2, dt1, dt, n_panels, base_d.get("body", {}).get("chord",
+                                                                                 0.612), base_d)
+    cases = sw.paper_cases() if paper else sw.random_cases(random, seed)
+    try:  # validate one case file before starting
+        from .config import ConfigError, parse_case
+
+        parse_case(sw.case_dict(spec, cases[0]), "sweep case")
+    except ConfigError as exc:
+        _fail(str(exc))
+    _check_writable(output / "x")
+    from . import __version__
+
+    prov = {"command": "biofoil sweep " + ("--paper" if paper else f"--random {random} "
+                                             f"--seed {seed}"), "biofoil_version": __version__}
+    try:
+        res = _with_sweep_progress(
+            lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb, prov), quiet)
+    except ValueError as exc:
+        _fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted; finished cases are kept in {output}; re-run to resume",
+                   err=True)
+        raise typer.Exit(130) from None
+    from .plotting import sweep_plot
+
+    if res["rows"]:
+        sweep_plot(output)
+    typer.echo(json.dumps(res) if quiet else f"sweep: {json.dumps(res)}; table in "
+               f"{output / 'cases.csv'}, {output / 'cases.nc'}")
+    if res["failed"]:
+        raise typer.Exit(3)
+
+
+def _with_sweep_progress(fn, quiet: bool):
+    if quiet or not sys.stderr.isatty():
+        return fn(None)
+    from rich.progress import BarColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
+    with Progress("[progress.description]{task.description}", BarColumn(),
+                  "{task.completed}/{task.total}", TimeElapsedColumn(), TimeRemainingColumn(),
+                  transient=False) as prog:
+        task = prog.add_task("sweep", total=None)
+        return fn(lambda k, n: prog.update(task, completed=k, total=n))
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

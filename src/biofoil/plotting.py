@@ -113,3 +113,31 @@ def plot_run(netcdf: Path, out: Path) -> Path:
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return out
+
+
+def sweep_plot(out_dir: Path) -> Path:
+    """The paper's Fig. 9: the (Delta x, Delta y) domain, unscaled [m] and scaled (Eq. 10)."""
+    import xarray as xr
+
+    plt = _plt()
+    out_dir = Path(out_dir)
+    with xr.open_dataset(out_dir / "cases.nc", engine="h5netcdf") as ds:
+        ok = ds["status"].values == "ok"
+        dx, dy = ds["dx"].values[ok], ds["dy"].values[ok]
+        xb, yb = ds["dx_bar"].values[ok], ds["dy_bar"].values[ok]
+        mir = ds["mirrored_from"].values[ok] != ""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    for ax, (u, v, lab) in zip(axes, ((dx, dy, "unscaled [m]"), (xb, yb, "scaled (Eq. 10)")),
+                               strict=True):
+        ax.scatter(u[~mir], v[~mir], s=10, label="simulated")
+        ax.scatter(u[mir], v[mir], s=10, marker="x", label="mirrored")
+        ax.set(xlabel="Delta x" + ("" if "un" in lab else " bar"),
+               ylabel="Delta y" + ("" if "un" in lab else " bar"), title=lab)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(f"Domain of (Delta x, Delta y) pairs, {int(ok.sum())} cases (paper Fig. 9)")
+    fig.tight_layout()
+    path = out_dir / "fig9_domain.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

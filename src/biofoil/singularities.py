@@ -28,6 +28,7 @@ Each hot kernel has a NumPy reference (``*_np``) and a numba version; tests asse
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 from numba import njit, prange
@@ -114,8 +115,7 @@ def panels_velocity_np(nodes, sigma, gamma, points):
     return np.einsum("pnk,n->pk", us, sigma) + np.einsum("pnk,n->pk", uv, gamma)
 
 
-@njit(parallel=True, **_JIT)
-def _panels_velocity_nb(nodes, sigma, gamma, points, out):
+def _panels_velocity_kernel(nodes, sigma, gamma, points, out):
     n = nodes.shape[0] - 1
     p = points.shape[0]
     for i in prange(p):
@@ -148,6 +148,22 @@ def _panels_velocity_nb(nodes, sigma, gamma, points, out):
         out[i, 1] = v / (2.0 * math.pi)
 
 
+def _compiled(fn, parallel: bool):
+    """numba-compile a kernel, under its own name for each variant (distinct cache entries)."""
+    name = fn.__name__ + ("_parallel" if parallel else "_serial")
+    clone = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__,
+                               fn.__closure__)
+    clone.__qualname__ = name
+    return njit(parallel=parallel, **_JIT)(clone)
+
+
+# Small problems run serially: waking the thread pool costs more than the work below
+# PARALLEL_MIN_WORK pair interactions (and sweep workers set numba to one thread anyway).
+PARALLEL_MIN_WORK = 200_000
+_panels_velocity_par = _compiled(_panels_velocity_kernel, True)
+_panels_velocity_ser = _compiled(_panels_velocity_kernel, False)
+
+
 def panels_velocity(nodes, sigma, gamma, points):
     """Velocity (P, 2) at off-body ``points`` from source panels and per-panel vortex density
     (numba; see :func:`panels_velocity_np` for the reference and the formulas above)."""
@@ -156,7 +172,9 @@ def panels_velocity(nodes, sigma, gamma, points):
                                   points)
     out = np.empty((len(points), 2))
     if len(points):
-        _panels_velocity_nb(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
+        k = (_panels_velocity_par if len(points) * (len(nodes) - 1) >= PARALLEL_MIN_WORK
+             else _panels_velocity_ser)
+        k(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
                             np.ascontiguousarray(gamma, float), np.ascontiguousarray(points),
                             out)
     return out
@@ -182,8 +200,7 @@ def blob_velocity_np(src, strength, core, targets):
     return out
 
 
-@njit(parallel=True, **_JIT)
-def _blob_velocity_nb(sx, sy, strength, core2, tx, ty, ou, ov):
+def _blob_velocity_kernel(sx, sy, strength, core2, tx, ty, ou, ov):
     # structure of arrays and no stores in the inner loop, so that it vectorises (SIMD)
     m = sx.shape[0]
     for i in prange(tx.shape[0]):
@@ -201,6 +218,10 @@ def _blob_velocity_nb(sx, sy, strength, core2, tx, ty, ou, ov):
         ov[i] = v / (2.0 * math.pi)
 
 
+_blob_velocity_par = _compiled(_blob_velocity_kernel, True)
+_blob_velocity_ser = _compiled(_blob_velocity_kernel, False)
+
+
 def blob_velocity(src, strength, core, targets):
     """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; see :func:`blob_velocity_np`).
     With ``targets is src`` this is the wake acting on itself (the self term is zero)."""
@@ -211,7 +232,8 @@ def blob_velocity(src, strength, core, targets):
         return blob_velocity_np(src, strength, core, targets)
     ou = np.empty(p)
     ov = np.empty(p)
-    _blob_velocity_nb(np.ascontiguousarray(src[:, 0]), np.ascontiguousarray(src[:, 1]),
+    k = _blob_velocity_par if p * len(src) >= PARALLEL_MIN_WORK else _blob_velocity_ser
+    k(np.ascontiguousarray(src[:, 0]), np.ascontiguousarray(src[:, 1]),
                       np.ascontiguousarray(strength, float), float(core) ** 2,
                       np.ascontiguousarray(targets[:, 0]), np.ascontiguousarray(targets[:, 1]),
                       ou, ov)

@@ -17,6 +17,7 @@ Core module: numpy / scipy only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -72,15 +73,22 @@ class VertebraBody:
         nh = self.n_panels // 2
         return 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, nh + 1)))
 
+    @cached_property
+    def _spline_operators(self) -> tuple[np.ndarray, np.ndarray]:
+        """The not-a-knot cubic spline through the vertebra ends is linear in their
+        coordinates: (value, derivative) matrices from the joints to the skin stations."""
+        s_j = np.linspace(0.0, 1.0, self.n_vertebrae + 1)
+        sp = CubicSpline(s_j, np.eye(len(s_j)))
+        s = self.stations()
+        return sp(s), sp(s, 1)
+
     def contour(self, theta_te: float) -> np.ndarray:
         """Closed clockwise contour (n_panels + 1, 2) [m] for a TE deflection [rad]."""
         joints = self.skeleton(theta_te)
-        s_j = np.linspace(0.0, 1.0, self.n_vertebrae + 1)
-        spx = CubicSpline(s_j, joints[:, 0])
-        spy = CubicSpline(s_j, joints[:, 1])
+        val, der = self._spline_operators
         s = self.stations()
-        cx, cy = spx(s), spy(s)
-        dx, dy = spx(s, 1), spy(s, 1)
+        cx, cy = val @ joints[:, 0], val @ joints[:, 1]
+        dx, dy = der @ joints[:, 0], der @ joints[:, 1]
         nrm = np.hypot(dx, dy)
         nx, ny = -dy / nrm, dx / nrm
         yt = self.chord * naca4_thickness(s, self.thickness)

@@ -1,0 +1,443 @@
+"""Training data: trailing-edge deflection-schedule sweeps (the paper's Figs. 7 and 9, Eqs. 9-12)
+run on a local process pool or a Dask cluster, resumable, one file per finished case.
+
+A case is three commanded angles (theta_TE,i-1, theta_TE,i, theta_TE,i+1) reached by linear
+ramps at the command times t_{i-1}, t_i, t_{i+1} (Delta_T2 apart; from 0 one Delta_T2 before
+the first), an initial speed, and the vehicle of the base case. The state is recorded at
+t_{i-1}, t_i, t_{i+1} and t_i + Delta_T1. Features (Eqs. 10-12), all at t_i:
+
+    dx_bar, dy_bar = (displacement from t_i to t_i + Delta_T1, in body axes at t_i) / (V Delta_T1)
+    dtheta         = theta_i - theta_{i-1}                                  (Eq. 11)
+    k              = (theta_TE,i - theta_TE,i-1) c / (V Delta_T2)           (Eq. 12)
+    target         = theta_TE,i+1
+
+Body axes here: x_b along the chord from the nose toward the tail, so a vehicle moving
+forward has dx_bar near -1, as the paper's Fig. 9 shows.
+
+Mirror symmetry: negating every angle of a case mirrors the motion about the initial path
+(y -> -y, theta -> -theta), so each mirrored pair is simulated once and the other derived
+(dy_bar, dtheta, k, target and the angles change sign). The (0, 0, 0) case is its own
+mirror: the paper's 7^3 = 343 schedules leave (343 + 1) / 2 = 172 unique simulations.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = 1  # case-file format version
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """Everything shared by the cases of a sweep (the paper's values by default)."""
+
+    t_cmd0: float = 0.5          # t_{i-1} [s]
+    dt2: float = 0.25            # Delta_T2 [s], spacing of the commands
+    dt1: float = 1.0             # Delta_T1 [s], look-ahead of Eq. 10
+    dt: float = 0.0025           # solver time step [s]
+    n_panels: int = 40
+    chord: float = 0.612
+    base: dict = field(default_factory=dict)  # extra case-file sections ([vehicle], [solver]...)
+
+    @property
+    def times(self) -> tuple[float, float, float, float]:
+        """(t_{i-1}, t_i, t_{i+1}, t_i + Delta_T1)."""
+        t0 = self.t_cmd0
+        return (t0, t0 + self.dt2, t0 + 2 * self.dt2, t0 + self.dt2 + self.dt1)
+
+    def key(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    prev_deg: float
+    cur_deg: float
+    next_deg: float
+    speed: float = 1.0
+    t_cmd0: float | None = None  # None: the sweep's
+
+    @property
+    def case_id(self) -> str:
+        t = "" if self.t_cmd0 is None else f"_t{self.t_cmd0:.6g}"
+        return (f"te{self.prev_deg:+.6g}_{self.cur_deg:+.6g}_{self.next_deg:+.6g}"
+                f"_v{self.speed:.6g}{t}")
+
+    def mirrored(self) -> CaseSpec:
+        return CaseSpec(-self.prev_deg, -self.cur_deg, -self.next_deg, self.speed, self.t_cmd0)
+
+    def canonical(self) -> tuple[CaseSpec, bool]:
+        """(the case of the mirrored pair that is simulated, whether self is its mirror).
+        The canonical one has its first non-zero angle positive."""
+        for a in (self.prev_deg, self.cur_deg, self.next_deg):
+            if a != 0:
+                return (self, False) if a > 0 else (self.mirrored(), True)
+        return self, False
+
+
+def paper_cases(step_deg: float = 10.0, max_deg: float = 30.0) -> list[CaseSpec]:
+    """The paper's sweep: each angle in -30..30 deg by 10 -> 343 schedules."""
+    a = np.arange(-max_deg, max_deg + 1e-9, step_deg)
+    return [CaseSpec(float(p), float(c), float(n)) for p in a for c in a for n in a]
+
+
+def random_cases(n: int, seed: int, max_deg: float = 30.0, speeds=(0.5, 1.5),
+                 t_cmd0=(0.35, 0.65)) -> list[CaseSpec]:
+    """``n`` random schedules (angles uniform in +-max_deg, rounded to 0.01 deg), initial speeds
+    uniform in ``speeds`` and first command times uniform in ``t_cmd0``; reproducible from
+    ``seed`` (numpy PCG64)."""
+    rng = np.random.default_rng(seed)
+    ang = np.round(rng.uniform(-max_deg, max_deg, size=(n, 3)), 2)
+    v = np.round(rng.uniform(*speeds, size=n), 4)
+    t0 = np.round(rng.uniform(*t_cmd0, size=n), 4)
+    return [CaseSpec(float(a), float(b), float(c), float(s), float(t))
+            for (a, b, c), s, t in zip(ang, v, t0, strict=True)]
+
+
+# --------------------------------------------------------------------------------------------
+# One case
+# --------------------------------------------------------------------------------------------
+def case_dict(spec: SweepSpec, case: CaseSpec) -> dict:
+    """The free-swimming case file (as a dict) of one training case."""
+    t0 = spec.t_cmd0 if case.t_cmd0 is None else case.t_cmd0
+    times = [t0 - spec.dt2, t0, t0 + spec.dt2, t0 + 2 * spec.dt2]
+    d = json.loads(json.dumps(spec.base))  # deep copy
+    d.setdefault("body", {}).update({"n_panels": spec.n_panels, "chord": spec.chord})
+    d.setdefault("initial", {})["speed"] = case.speed
+    d["schedule"] = {"times": times, "theta_te_deg": [0.0, case.prev_deg, case.cur_deg,
+                                                      case.next_deg]}
+    sol = d.setdefault("solver", {})
+    sol.update({"dt": spec.dt, "t_end": t0 + spec.dt2 + spec.dt1})
+    d.setdefault("output", {})["n_snapshots"] = 0
+    return d
+
+
+def simulate(spec: SweepSpec, case: CaseSpec) -> dict:
+    """Run one case; returns the record (states at the four times, features, status)."""
+    from .config import parse_case
+    from .freeswim import run_free
+    from .simulation import SimulationDiverged
+
+    t0 = spec.t_cmd0 if case.t_cmd0 is None else case.t_cmd0
+    times = (t0, t0 + spec.dt2, t0 + 2 * spec.dt2, t0 + spec.dt2 + spec.dt1)
+    out = {"format": FORMAT, "case_id": case.case_id, "case": asdict(case), "status": "ok",
+           "error": "", "mirrored_from": ""}
+    start = time.perf_counter()
+    try:
+        rec = run_free(parse_case(case_dict(spec, case), case.case_id))
+        out["wake_fallback_steps"] = int(np.sum(rec.wake_fallback))
+    except SimulationDiverged as exc:
+        out.update({"status": "failed", "error": str(exc)})
+        out["wall_s"] = time.perf_counter() - start
+        return out
+    a = rec.arrays()
+    states = {}
+    for name, t in zip(("prev", "cur", "next", "end"), times, strict=True):
+        i = int(np.argmin(np.abs(a["time"] - t)))
+        if abs(a["time"][i] - t) > 0.5 * spec.dt:
+            raise RuntimeError(f"{case.case_id}: no record at t = {t}")
+        states[name] = {k: float(a[k][i]) for k in ("time", "x", "y", "theta", "u", "v",
+                                                    "omega", "theta_te")}
+    out["states"] = states
+    out["features"] = features(states, spec, case)
+    out["wall_s"] = time.perf_counter() - start
+    return out
+
+
+def features(states: dict, spec: SweepSpec, case: CaseSpec) -> dict:
+    """Eqs. 10-12 from the recorded states (see the module docstring)."""
+    cur, end, prev = states["cur"], states["end"], states["prev"]
+    V = float(np.hypot(cur["u"], cur["v"]))
+    th = cur["theta"]
+    d = np.array([end["x"] - cur["x"], end["y"] - cur["y"]])
+    c, s = np.cos(th), np.sin(th)
+    dxb, dyb = c * d[0] + s * d[1], -s * d[0] + c * d[1]   # body axes at t_i
+    scale = V * spec.dt1
+    return {"speed": V, "dx": float(dxb), "dy": float(dyb), "dx_bar": float(dxb / scale),
+            "dy_bar": float(dyb / scale), "dtheta_deg": float(np.degrees(th - prev["theta"])),
+            "k": float(np.radians(case.cur_deg - case.prev_deg) * spec.chord
+                       / (V * spec.dt2)),
+            "theta_te_prev_deg": case.prev_deg, "theta_te_deg": case.cur_deg,
+            "theta_te_next_deg": case.next_deg}
+
+
+def mirror_record(rec: dict, case: CaseSpec) -> dict:
+    """The record of the mirrored case derived from a simulated one (y, theta, v, omega and
+    every angle change sign; x, u and the speed do not)."""
+    out = json.loads(json.dumps(rec))
+    out["case_id"] = case.case_id
+    out["case"] = asdict(case)
+    out["mirrored_from"] = rec["case_id"]
+    if rec["status"] != "ok":
+        return out
+    for st in out["states"].values():
+        for k in ("y", "theta", "v", "omega", "theta_te"):
+            st[k] = -st[k]
+    f = out["features"]
+    for k in ("dy", "dy_bar", "dtheta_deg", "k", "theta_te_prev_deg", "theta_te_deg",
+              "theta_te_next_deg"):
+        f[k] = -f[k] if f[k] != 0 else 0.0
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Files: one per simulated case, written atomically, checksummed
+# --------------------------------------------------------------------------------------------
+def _checksum(payload: dict) -> str:
+    body = json.dumps(payload, sort_keys=True).encode()
+    return hashlib.sha256(body).hexdigest()
+
+
+def write_case_file(path: Path, rec: dict) -> None:
+    """Atomic write (temporary file in the same folder, fsync, rename) with a checksum."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"record": rec, "sha256": _checksum(rec)}
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(payload, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def read_case_file(path: Path) -> dict | None:
+    """The record, or None if missing, half-written, corrupted or of another format."""
+    try:
+        payload = json.loads(path.read_text())
+        rec = payload["record"]
+        if payload["sha256"] != _checksum(rec) or rec.get("format") != FORMAT:
+            return None
+        return rec
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+# --------------------------------------------------------------------------------------------
+# The sweep
+# --------------------------------------------------------------------------------------------
+def _worker_init():
+    """Sweep workers run single-threaded kernels (two pools of threads on two cores run
+    slower than one)."""
+    import numba
+
+    numba.set_num_threads(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_one(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
+    try:
+        rec = simulate(spec, case)
+    except Exception as exc:  # a failing case is recorded, the others go on
+        rec = {"format": FORMAT, "case_id": case.case_id, "case": asdict(case),
+               "status": "failed", "error": f"{exc.__class__.__name__}: {exc}",
+               "mirrored_from": ""}
+    write_case_file(Path(path), rec)
+    return {"case_id": rec["case_id"], "status": rec["status"]}
+
+
+def _run_one_in_worker(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
+    _worker_init()
+    return _run_one(spec, case, path)
+
+
+@dataclass
+class Plan:
+    """Which canonical cases a sweep simulates and which table rows derive from them."""
+
+    cases: list[CaseSpec]                       # every requested case (table rows)
+    canonical: dict[str, CaseSpec]              # case_id -> simulated case
+    source: dict[str, tuple[str, bool]]         # row case_id -> (canonical id, mirrored)
+
+
+def plan(cases: list[CaseSpec]) -> Plan:
+    canon: dict[str, CaseSpec] = {}
+    src: dict[str, tuple[str, bool]] = {}
+    for c in cases:
+        cc, mirrored = c.canonical()
+        canon.setdefault(cc.case_id, cc)
+        src[c.case_id] = (cc.case_id, mirrored)
+    return Plan(cases, canon, src)
+
+
+def case_path(out_dir: Path, case_id: str) -> Path:
+    return Path(out_dir) / "cases" / f"{case_id}.json"
+
+
+def status(out_dir: Path, cases: list[CaseSpec] | None = None) -> dict:
+    """done / failed / left of a sweep directory (the plan is read from its sweep.json)."""
+    out_dir = Path(out_dir)
+    if cases is None:
+        meta = json.loads((out_dir / "sweep.json").read_text())
+        cases = [CaseSpec(**c) for c in meta["cases"]]
+    p = plan(cases)
+    done = failed = left = 0
+    for cid in p.canonical:
+        rec = read_case_file(case_path(out_dir, cid))
+        if rec is None:
+            left += 1
+        elif rec["status"] == "ok":
+            done += 1
+        else:
+            failed += 1
+    return {"simulations": len(p.canonical), "done": done, "failed": failed, "left": left,
+            "table_rows": len(cases)}
+
+
+def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: int | None = None,
+              scheduler: str | None = None, progress=None, provenance: dict | None = None) -> dict:
+    """Simulate the canonical cases not yet finished (failed ones are retried), then build the
+    table. ``workers`` = 0 runs serially in this process; ``scheduler`` ('tcp://host:port' or
+    a dask Client) runs on a Dask cluster."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    p = plan(cases)
+    meta = {"spec": spec.key(), "cases": [asdict(c) for c in cases],
+            "provenance": provenance or {}}
+    meta_path = out_dir / "sweep.json"
+    if meta_path.exists():
+        old = json.loads(meta_path.read_text())
+        if old.get("spec") != meta["spec"] or old.get("cases") != meta["cases"]:
+            raise ValueError(f"{out_dir}: holds a different sweep (spec or cases differ); "
+                             "use another output directory")
+    else:
+        _write_json_atomic(meta_path, meta)
+    todo = []
+    for cid, c in p.canonical.items():
+        rec = read_case_file(case_path(out_dir, cid))
+        if rec is None or rec["status"] != "ok":
+            todo.append(c)
+    n_total = len(p.canonical)
+    n_done0 = n_total - len(todo)
+    if progress:
+        progress(n_done0, n_total)
+    if todo:
+        if scheduler is not None:
+            _run_dask(todo, spec, out_dir, scheduler, progress, n_done0, n_total)
+        elif workers == 0 or len(todo) == 1:
+            for i, c in enumerate(todo):
+                _run_one(spec, c, str(case_path(out_dir, c.case_id)))
+                if progress:
+                    progress(n_done0 + i + 1, n_total)
+        else:
+            _run_pool(todo, spec, out_dir, workers or os.cpu_count() or 1, progress, n_done0,
+                      n_total)
+    return build_table(out_dir, p, spec, provenance or {})
+
+
+def _run_pool(todo, spec, out_dir, workers, progress, n0, n):
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                             initializer=_worker_init) as ex:
+        futs = [ex.submit(_run_one, spec, c, str(case_path(out_dir, c.case_id))) for c in todo]
+        for k, f in enumerate(as_completed(futs), start=1):
+            f.result()
+            if progress:
+                progress(n0 + k, n)
+
+
+def _run_dask(todo, spec, out_dir, scheduler, progress, n0, n):
+    from dask.distributed import Client, as_completed
+
+    client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
+    try:
+        futs = [client.submit(_run_one_in_worker, spec, c, str(case_path(out_dir, c.case_id)),
+                              pure=False) for c in todo]
+        for k, _ in enumerate(as_completed(futs), start=1):
+            if progress:
+                progress(n0 + k, n)
+        for f in futs:
+            f.result()
+    finally:
+        if isinstance(scheduler, str):
+            client.close()
+
+
+def _write_json_atomic(path: Path, obj) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(obj, fh, indent=1)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+COLUMNS = ["case_id", "theta_te_prev_deg", "theta_te_deg", "theta_te_next_deg", "speed",
+           "initial_speed", "t_cmd0", "dx_bar", "dy_bar", "dx", "dy", "dtheta_deg", "k",
+           "status", "mirrored_from", "error"]
+
+
+def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> dict:
+    """cases.nc and cases.csv: one row per requested case (mirrored ones derived)."""
+    import csv
+
+    import xarray as xr
+
+    rows = []
+    for c in p.cases:
+        cid, mirrored = p.source[c.case_id]
+        rec = read_case_file(case_path(out_dir, cid))
+        if rec is None:
+            continue
+        if mirrored:
+            rec = mirror_record(rec, c)
+        f = rec.get("features", {})
+        rows.append({
+            "case_id": c.case_id, "theta_te_prev_deg": c.prev_deg, "theta_te_deg": c.cur_deg,
+            "theta_te_next_deg": c.next_deg, "speed": f.get("speed", np.nan),
+            "initial_speed": c.speed,
+            "t_cmd0": spec.t_cmd0 if c.t_cmd0 is None else c.t_cmd0,
+            "dx_bar": f.get("dx_bar", np.nan), "dy_bar": f.get("dy_bar", np.nan),
+            "dx": f.get("dx", np.nan), "dy": f.get("dy", np.nan),
+            "dtheta_deg": f.get("dtheta_deg", np.nan), "k": f.get("k", np.nan),
+            "status": rec["status"], "mirrored_from": rec.get("mirrored_from", ""),
+            "error": rec.get("error", "")})
+    tmp_csv = out_dir / ".tmp-cases.csv"
+    with tmp_csv.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp_csv, out_dir / "cases.csv")
+    units = {"theta_te_prev_deg": "deg", "theta_te_deg": "deg", "theta_te_next_deg": "deg",
+             "speed": "m s-1", "initial_speed": "m s-1", "t_cmd0": "s", "dx_bar": "1",
+             "dy_bar": "1", "dx": "m", "dy": "m", "dtheta_deg": "deg", "k": "1"}
+    longs = {"speed": "vehicle speed V at t_i", "dx_bar": "Eq. 10a, body axes at t_i",
+             "dy_bar": "Eq. 10b, body axes at t_i", "dtheta_deg": "Eq. 11, theta_i - theta_i-1",
+             "k": "Eq. 12, (theta_TE,i - theta_TE,i-1) c / (V Delta_T2)",
+             "theta_te_next_deg": "target theta_TE,i+1"}
+    ds = xr.Dataset()
+    for col in COLUMNS:
+        vals = [r[col] for r in rows]
+        if col in units:
+            ds[col] = ("case", np.asarray(vals, dtype=float),
+                       {"units": units[col], "long_name": longs.get(col, col)})
+        else:
+            ds[col] = ("case", np.asarray(vals, dtype=str), {"long_name": col})
+    from . import __version__
+    from .io import git_hash
+
+    ds.attrs.update({"title": "biofoil training sweep", "spec": json.dumps(spec.key()),
+                     "biofoil_version": __version__, "git_hash": git_hash(),
+                     "provenance": json.dumps(provenance)})
+    from .io import write_atomic_netcdf
+
+    write_atomic_netcdf(ds, out_dir / "cases.nc")
+    st = status(out_dir, p.cases)
+    return {**st, "rows": len(rows)}
