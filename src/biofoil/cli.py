@@ -222,6 +222,7 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
           t_cmd0: float = typer.Option(0.5, "--t-cmd0", help="First command time [s]"),
           dt2: float = typer.Option(0.25, "--dt2", help="Delta_T2 between commands [s]"),
           dt1: float = typer.Option(1.0, "--dt1", help="Delta_T1 look-ahead [s]"),
+          max_deg: float = typer.Option(30.0, "--max-deg", help="--random: angle range [deg]"),
           quiet: bool = typer.Option(False, "--quiet", "-q")):
     """Training data: simulate deflection schedules, resumable, local pool or Dask."""
     from . import sweep as sw
@@ -237,6 +238,8 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
         _fail("choose exactly one of --paper and --random N")
     if random is not None and random < 1:
         _fail(f"--random: must be >= 1 (got {random})")
+    if not 0 < max_deg <= 60:
+        _fail(f"--max-deg: must be in (0, 60] (got {max_deg})")
     if workers is not None and workers < 0:
         _fail(f"--workers: must be >= 0 (got {workers})")
     for name, v in (("--dt", dt), ("--dt2", dt2), ("--dt1", dt1), ("--t-cmd0", t_cmd0)):
@@ -258,7 +261,12 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
             _fail(str(exc))
     spec = sw.SweepSpec(t_cmd0, dt2, dt1, dt, n_panels, base_d.get("body", {}).get("chord",
                                                                                  0.612), base_d)
-    cases = sw.paper_cases() if paper else sw.random_cases(random, seed)
+    if paper:
+        cases = sw.paper_cases()
+    else:  # random first-command times within +-0.6 Delta_T2 of --t-cmd0
+        lo = max(dt2, t_cmd0 - 0.6 * dt2)
+        cases = sw.random_cases(random, seed, max_deg=max_deg,
+                                t_cmd0=(lo, t_cmd0 + 0.6 * dt2))
     try:  # validate one case file before starting
         from .config import ConfigError, parse_case
 

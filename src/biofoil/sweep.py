@@ -73,7 +73,9 @@ class CaseSpec:
                 f"_v{self.speed:.6g}{t}")
 
     def mirrored(self) -> CaseSpec:
-        return CaseSpec(-self.prev_deg, -self.cur_deg, -self.next_deg, self.speed, self.t_cmd0)
+        """All angles negated (a zero stays +0.0, so the case id is unique)."""
+        return CaseSpec(_neg(self.prev_deg), _neg(self.cur_deg), _neg(self.next_deg),
+                        self.speed, self.t_cmd0)
 
     def canonical(self) -> tuple[CaseSpec, bool]:
         """(the case of the mirrored pair that is simulated, whether self is its mirror).
@@ -82,6 +84,10 @@ class CaseSpec:
             if a != 0:
                 return (self, False) if a > 0 else (self.mirrored(), True)
         return self, False
+
+
+def _neg(a: float) -> float:
+    return -a if a != 0 else 0.0
 
 
 def paper_cases(step_deg: float = 10.0, max_deg: float = 30.0) -> list[CaseSpec]:
@@ -228,13 +234,14 @@ def read_case_file(path: Path) -> dict | None:
 # --------------------------------------------------------------------------------------------
 # The sweep
 # --------------------------------------------------------------------------------------------
-def _worker_init():
+def _worker_init(ignore_sigint: bool = True):
     """Sweep workers run single-threaded kernels (two pools of threads on two cores run
-    slower than one)."""
+    slower than one); local pool workers leave Ctrl-C to the parent."""
     import numba
 
     numba.set_num_threads(1)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if ignore_sigint:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_one(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
@@ -249,7 +256,7 @@ def _run_one(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
 
 
 def _run_one_in_worker(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
-    _worker_init()
+    _worker_init(ignore_sigint=False)  # Dask runs tasks in worker threads
     return _run_one(spec, case, path)
 
 
