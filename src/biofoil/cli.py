@@ -225,6 +225,8 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
           max_deg: float = typer.Option(30.0, "--max-deg", help="--random: angle range [deg]"),
           quiet: bool = typer.Option(False, "--quiet", "-q")):
     """Training data: simulate deflection schedules, resumable, local pool or Dask."""
+    from concurrent.futures.process import BrokenProcessPool
+
     from . import sweep as sw
 
     if status_dir is not None:
@@ -283,6 +285,10 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
             lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb, prov), quiet)
     except ValueError as exc:
         _fail(str(exc))
+    except BrokenProcessPool:
+        typer.echo(f"error: a sweep worker died; finished cases are kept in {output}; "
+                   "re-run the same command to resume", err=True)
+        raise typer.Exit(3) from None
     except KeyboardInterrupt:
         typer.echo(f"interrupted; finished cases are kept in {output}; re-run to resume",
                    err=True)

@@ -78,65 +78,101 @@ def snapshot_times(case: FreeCase) -> np.ndarray:
     return np.linspace(0.0, case.solver.t_end, o.n_snapshots)
 
 
-def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None) -> FreeRecord:
-    """Run a free-swimming case. Raises SimulationDiverged with the partial FreeRecord."""
-    vb, sched, rigid, span = make_vehicle(case)
-    s = case.solver
-    c = case.body.chord
-    ref = np.array([case.vehicle.cg_c * c, 0.0])
-    flow = UnsteadyFlow(vb.contour(sched.angle(0.0)), ref, s.dt, s.core_c * c,
-                        lifting=case.body.lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
-                        max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic")
-    step = COUPLINGS[case.vehicle.coupling]
-    rec = FreeRecord(c, case.u_ref, s.rho, case.vehicle.cg_c, span=span)
-    rec.added_mass_body = span * added_mass(flow.body_panels, flow.mats, ref, s.rho)
-    dt = s.dt
-    n = int(round(s.t_end / dt))
-    st0 = initial_state(case)
-    state = RigidState(st0.x + dt * st0.u, st0.y + dt * st0.v, st0.theta, st0.u, st0.v, 0.0)
-    v_max = s.max_speed_factor * max(case.initial.speed, 1e-3)
-    snaps = list(snapshot_times(case))
-    u_hist: list[np.ndarray] = []
-    ma_cache: tuple[int, np.ndarray] | None = None
-    for k in range(1, n + 1):
-        t = k * dt
-        th_te, rate = sched.angle(t), sched.rate(t)
+class Swimmer:
+    """The free vehicle stepped by the clock: deform, solve, integrate, shed. The trailing-edge
+    schedule may be changed between steps (controllers do), and :meth:`step` advances one dt.
+    The record fills as it goes; a divergence raises SimulationDiverged with it."""
+
+    def __init__(self, case: FreeCase):
+        self.case = case
+        self.vb, self.schedule, self.rigid, self.span = make_vehicle(case)
+        s = case.solver
+        c = case.body.chord
+        self.ref = np.array([case.vehicle.cg_c * c, 0.0])
+        self.flow = UnsteadyFlow(self.vb.contour(self.schedule.angle(0.0)), self.ref, s.dt,
+                                 s.core_c * c, lifting=case.body.lifting, u_ref=case.u_ref,
+                                 rho=s.rho, tol=s.tol, max_iter=s.max_iter,
+                                 wake_fallback=s.wake_fallback == "kinematic")
+        self.coupling = COUPLINGS[case.vehicle.coupling]
+        self.rec = FreeRecord(c, case.u_ref, s.rho, case.vehicle.cg_c, span=self.span)
+        self.rec.added_mass_body = self.span * added_mass(self.flow.body_panels,
+                                                          self.flow.mats, self.ref, s.rho)
+        self.dt = s.dt
+        self.k = 0
+        st0 = initial_state(case)
+        # the first dt is free flight at the initial velocity
+        self.state = RigidState(st0.x + self.dt * st0.u, st0.y + self.dt * st0.v, st0.theta,
+                                st0.u, st0.v, 0.0)
+        self.v_max = s.max_speed_factor * max(case.initial.speed, 1e-3)
+        self.snaps = list(snapshot_times(case))
+        self._u_hist: list[np.ndarray] = []
+        self._ma: tuple[int, np.ndarray] | None = None
+
+    @property
+    def t(self) -> float:
+        """Time of the current state [s] (the next step solves the flow here)."""
+        return (self.k + 1) * self.dt
+
+    def theta_te(self, t: float | None = None) -> float:
+        return self.schedule.angle(self.t if t is None else t)
+
+    def step(self, record: bool = True) -> None:
+        """One time step from ``self.t``."""
+        self.k += 1
+        k, t, dt, s = self.k, self.k * self.dt, self.dt, self.case.solver
+        flow, vb, state, span = self.flow, self.vb, self.state, self.span
+        th_te, rate = self.schedule.angle(t), self.schedule.rate(t)
         flow.set_shape(vb.contour(th_te))
         pose = Pose(state.x, state.y, state.theta, state.u, state.v, state.omega)
         try:
             r = flow.solve(t, pose, vb.contour_rate(th_te, rate))
         except (SolverError, np.linalg.LinAlgError, FloatingPointError) as exc:
-            raise SimulationDiverged(k, t, str(exc), _finish(rec, flow)) from None
+            raise SimulationDiverged(k, t, str(exc), self.finish()) from None
         force = span * np.array([r.fx, r.fy])
         moment = span * r.moment
-        if ma_cache is None or ma_cache[0] != id(flow.mats):
-            ma_cache = (id(flow.mats), span * added_mass(flow.body_panels, flow.mats, ref, s.rho))
-        u_hist = (u_hist + [state.body_velocity()])[-3:]
-        dU = backward_difference(u_hist, dt)
-        if k % case.output.every == 0 or k == n:
+        if self._ma is None or self._ma[0] != id(flow.mats):
+            self._ma = (id(flow.mats), span * added_mass(flow.body_panels, flow.mats, self.ref,
+                                                         s.rho))
+        self._u_hist = (self._u_hist + [state.body_velocity()])[-3:]
+        dU = backward_difference(self._u_hist, dt)
+        if record:
+            rec = self.rec
             rec.add(r, flow.wake.m)
             rec.theta_te.append(th_te)
             pf = span * fluid_impulse(r.panels, r.sol, flow.wake, s.rho)
-            rec.impulse_x.append(rigid.mass * state.u + pf[0])
-            rec.impulse_y.append(rigid.mass * state.v + pf[1])
+            rec.impulse_x.append(self.rigid.mass * state.u + pf[0])
+            rec.impulse_y.append(self.rigid.mass * state.v + pf[1])
             # the recorded force is the whole vehicle's (per-span loads times the span)
             rec.fx[-1], rec.fy[-1], rec.moment[-1] = force[0], force[1], moment
-        while snaps and snaps[0] <= t + 0.5 * dt:
-            snaps.pop(0)
-            rec.snapshots.append((t, r.panels.nodes.copy(),
-                                  np.column_stack([flow.wake.pos, flow.wake.gamma])))
-        state = step(state, rigid, force, moment, dt, ma_body=ma_cache[1], dU=dU)
+        while self.snaps and self.snaps[0] <= t + 0.5 * dt:
+            self.snaps.pop(0)
+            self.rec.snapshots.append((t, r.panels.nodes.copy(),
+                                       np.column_stack([flow.wake.pos, flow.wake.gamma])))
+        self.state = new = self.coupling(state, self.rigid, force, moment, dt,
+                                         ma_body=self._ma[1], dU=dU)
         flow.advance()
-        speed = float(np.hypot(state.u, state.v))
-        if not all(np.isfinite([state.x, state.y, state.theta, state.u, state.v, state.omega])):
-            raise SimulationDiverged(k, t, "non-finite body state", _finish(rec, flow))
-        if speed > v_max:
+        if not all(np.isfinite([new.x, new.y, new.theta, new.u, new.v, new.omega])):
+            raise SimulationDiverged(k, t, "non-finite body state", self.finish())
+        speed = float(np.hypot(new.u, new.v))
+        if speed > self.v_max:
             raise SimulationDiverged(k, t, f"body speed {speed:.3g} m/s exceeds "
                                      f"{s.max_speed_factor:g} x the initial speed",
-                                     _finish(rec, flow))
+                                     self.finish())
+
+    def finish(self) -> FreeRecord:
+        return _finish(self.rec, self.flow)
+
+
+def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None) -> FreeRecord:
+    """Run a free-swimming case. Raises SimulationDiverged with the partial FreeRecord."""
+    sw = Swimmer(case)
+    n = int(round(case.solver.t_end / case.solver.dt))
+    every = case.output.every
+    for k in range(1, n + 1):
+        sw.step(record=(k % every == 0 or k == n))
         if progress is not None:
             progress(k, n)
-    return _finish(rec, flow)
+    return sw.finish()
 
 
 def _finish(rec: FreeRecord, flow: UnsteadyFlow) -> FreeRecord:
