@@ -18,6 +18,7 @@ TARGETS = {
     "wake_kernel_pairs_per_s_M5000": 5.0e9,
     "wake_kernel_speedup_vs_numpy_M5000": 50.0,
     "reference_run_s_direct": 10.0,
+    "reference_run_s_approximate": 3.0,
     "training_case_s": 0.15,
     "non_wake_step_us_40_panels": 100.0,
 }
@@ -112,18 +113,23 @@ def step_time(ms, repeats, reference_max_m):
     return rows
 
 
-def reference_run(n_steps):
+AMALGAMATION = {"amalgamate_far_c": 3.0, "amalgamate_frac": 0.1}
+
+
+def reference_run(n_steps, approximate: bool = False):
     """The free-swimming reference: 40 panels, dt = 0.0025 s, a gentle turn (theta_TE 0 -> 5
-    deg over 1 s from t = 0.25 s), ``n_steps`` steps."""
+    deg over 1 s from t = 0.25 s), ``n_steps`` steps; returns (wall [s], final state)."""
     from .config import parse_case
     from .freeswim import run_free
 
+    solver = {"dt": 0.0025, "t_end": n_steps * 0.0025, **(AMALGAMATION if approximate else {})}
     case = parse_case({"schedule": {"times": [0.25, 1.25], "theta_te_deg": [0.0, 5.0]},
-                       "solver": {"dt": 0.0025, "t_end": n_steps * 0.0025},
-                       "output": {"n_snapshots": 0}})
+                       "solver": solver, "output": {"n_snapshots": 0}})
     t = time.perf_counter()
-    run_free(case)
-    return time.perf_counter() - t
+    rec = run_free(case)
+    wall = time.perf_counter() - t
+    a = rec.arrays()
+    return wall, np.array([a["x"][-1], a["y"][-1], a["theta"][-1]]), len(rec.final_wake)
 
 
 def training_cases(n):
@@ -158,9 +164,13 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     out["step_time"] = step_time([0, 1000, 5000], reps, 5000)
     note("reference run")
     n_ref = 1000 if quick else 5000
-    out["reference_run"] = {"steps": n_ref, "wall_s_direct": reference_run(n_ref),
-                            "wall_s_approximate": None,
-                            "note": "far-wake approximation not implemented yet"}
+    w_d, end_d, m_d = reference_run(n_ref)
+    w_a, end_a, m_a = reference_run(n_ref, approximate=True)
+    out["reference_run"] = {"steps": n_ref, "wall_s_direct": w_d, "wall_s_approximate": w_a,
+                            "approximation": AMALGAMATION, "vortices_direct": m_d,
+                            "vortices_approximate": m_a,
+                            "position_change_c": float(np.hypot(*(end_a - end_d)[:2]) / 0.612),
+                            "heading_change_deg": float(np.degrees(end_a[2] - end_d[2]))}
     note("training cases")
     n_tc = 2 if quick else 8
     wt = training_cases(n_tc)
@@ -171,6 +181,8 @@ def run_bench(quick: bool = False, progress=None) -> dict:
         "wake_kernel_speedup_vs_numpy_M5000": k5.get("speedup") if k5 else None,
         "reference_run_s_direct": out["reference_run"]["wall_s_direct"] * (5000 / n_ref)
         if quick else out["reference_run"]["wall_s_direct"],
+        "reference_run_s_approximate": out["reference_run"]["wall_s_approximate"]
+        * (5000 / n_ref) if quick else out["reference_run"]["wall_s_approximate"],
         "training_case_s": out["training_cases"]["per_case_s"],
         "non_wake_step_us_40_panels": 1e3 * out["step_time"][0]["numba_ms"],
     }

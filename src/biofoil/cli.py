@@ -315,6 +315,69 @@ def _with_sweep_progress(fn, quiet: bool):
         return fn(lambda k, n: prog.update(task, completed=k, total=n))
 
 
+@app.command()
+def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (TOML)"),
+             output: Path = typer.Option(..., "-o", "--output", help="Output directory"),
+             model: Path | None = typer.Option(None, "--model",
+                                               help="Network file (default: shipped)"),
+             json_out: bool = typer.Option(False, "--json", help="Print summary.json"),
+             quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Navigate the vehicle through the waypoints with the network controller."""
+    import warnings
+
+    from .config import ConfigError, NavCase, load_case
+    from .navigation import PaperController, Path2D, PathError
+    from .network import ModelError, load, load_shipped
+
+    try:
+        case = load_case(case_file)
+        if not isinstance(case, NavCase):
+            raise ConfigError(f"{case_file}: waypoints: a navigation case needs [waypoints]")
+        path = Path2D(case.waypoints.points)
+        mpath = model or (Path(case.navigation.model) if case.navigation.model else None)
+        if mpath is not None and not mpath.is_absolute() and model is None:
+            mpath = case_file.parent / mpath
+        net = load(mpath) if mpath is not None else load_shipped()
+    except (ConfigError, PathError, ModelError) as exc:
+        _fail(str(exc))
+    _check_writable(output / "x")
+    nav = case.navigation
+    from .io import record_dataset, write_atomic_netcdf
+    from .navigation import navigate as run_nav
+    from .plotting import navigation_plots
+    from .simulation import SimulationDiverged
+
+    case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
+    ctrl = PaperController(net, nav.lookahead_s, case.body.chord)
+    status, message = "completed", ""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            res = _with_progress(lambda cb: run_nav(case, path, ctrl, nav.sampling_s,
+                                                    nav.lookahead_s, nav.max_time_s,
+                                                    (lambda f: cb(int(1000 * f), 1000))
+                                                    if cb else None),
+                                 quiet, f"navigate {case_file.name}")
+        except SimulationDiverged as exc:
+            _fail(str(exc), 3)
+    for w in caught:
+        typer.echo(f"warning: {w.message}", err=True)
+    rec = res.record
+    output.mkdir(parents=True, exist_ok=True)
+    summ = {**res.summary(case.body.chord), "controller": nav.controller,
+            "sampling_s": nav.sampling_s, "lookahead_s": nav.lookahead_s}
+    write_atomic_netcdf(record_dataset(rec, case.model_dump(mode="json"), status, message),
+                        output / "trajectory.nc")
+    navigation_plots(res, case, output, title=case_file.stem)
+    (output / "summary.json").write_text(json.dumps(summ, indent=1))
+    if json_out:
+        typer.echo(json.dumps(summ))
+    elif not quiet:
+        typer.echo(f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
+                   f"{summ['max_error_c']:.4f} c, completed {summ['completed']}; wrote "
+                   f"{output}")
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -114,6 +114,9 @@ class Solver(_Strict):
     # wake panel when the Basu-Hancock iteration finds no fixed point: stop (exit 3), or lay it
     # along the trailing edge's kinematic path and go on (counted in the outputs)
     wake_fallback: Literal["fail", "kinematic"] = "fail"
+    # far-wake amalgamation (wake.amalgamate): off unless amalgamate_far_c > 0
+    amalgamate_far_c: NonNegFloat = 0.0     # merge only beyond this distance / chord
+    amalgamate_frac: Annotated[float, Field(gt=0, le=1)] = 0.1
 
 
 class Output(_Strict):
@@ -211,6 +214,7 @@ class FreeSolver(Solver):
     t_end: PosFloat = 1.75
     max_speed_factor: Annotated[float, Field(gt=1)] = 10.0  # divergence: speed > factor x initial
     wake_fallback: Literal["fail", "kinematic"] = "kinematic"  # violent tail reversals
+    amalgamate_far_c: NonNegFloat = 3.0  # on: moves the 5,000-step reference run by 5e-5 c
 
 
 class FreeOutput(Output):
@@ -256,6 +260,40 @@ class FreeCase(_Strict):
         return self.initial.speed if self.initial.speed > 0 else 1.0
 
 
+class Waypoints(_Strict):
+    points: list[list[float]]                              # [[x, y], ...] [m]
+
+    @field_validator("points")
+    @classmethod
+    def _points(cls, v):
+        import math
+
+        if len(v) < 2:
+            raise ValueError(f"need at least 2 waypoints, got {len(v)}")
+        for i, p in enumerate(v):
+            if len(p) != 2:
+                raise ValueError(f"waypoint {i}: expected [x, y], got {p}")
+            if not all(math.isfinite(c) for c in p):
+                raise ValueError(f"waypoint {i}: NaN or infinite coordinate")
+        for i in range(len(v) - 1):
+            if math.hypot(v[i + 1][0] - v[i][0], v[i + 1][1] - v[i][1]) < 1e-9:
+                raise ValueError(f"consecutive duplicate waypoints at index {i} and {i + 1}")
+        return v
+
+
+class Navigation(_Strict):
+    sampling_s: PosFloat = 0.25       # Delta_T between network calls
+    lookahead_s: PosFloat = 1.0       # Delta_T of the look-ahead (the training Delta_T1)
+    controller: Literal["paper-nn"] = "paper-nn"
+    max_time_s: PosFloat = 60.0
+    model: str | None = None          # model file; default: the shipped network
+
+
+class NavCase(FreeCase):
+    waypoints: Waypoints
+    navigation: Navigation = Navigation()
+
+
 # --------------------------------------------------------------------------------------------
 def _format(exc: ValidationError, source: str) -> str:
     err = exc.errors()[0]
@@ -287,10 +325,16 @@ def is_free(data: dict[str, Any]) -> bool:
     return bool(FREE_KEYS & set(data))
 
 
-def parse_case(data: dict[str, Any], source: str = "case") -> Case | FreeCase:
+def parse_case(data: dict[str, Any], source: str = "case") -> Case | FreeCase | NavCase:
     """Validate a case dictionary (as read from TOML): a prescribed-motion :class:`Case`, or a
     free-swimming :class:`FreeCase` when it has [vehicle], [initial] or [schedule]."""
     try:
+        if "waypoints" in data or "navigation" in data:
+            if "motion" in data:
+                raise ConfigError(f"{source}: motion: a navigation case takes no [motion]")
+            if "waypoints" not in data:
+                raise ConfigError(f"{source}: waypoints: missing [waypoints] points")
+            return NavCase.model_validate(data)
         if is_free(data):
             if "motion" in data:
                 raise ConfigError(f"{source}: motion: a free-swimming case (with "
@@ -317,7 +361,7 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path}: cannot read: {exc}") from None
 
 
-def load_case(path: str | Path) -> Case | FreeCase:
+def load_case(path: str | Path) -> Case | FreeCase | NavCase:
     """Load and validate a case file. Relative ``.dat`` shape paths are resolved against the
     case file's folder."""
     data = load_toml(path)

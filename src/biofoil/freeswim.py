@@ -23,7 +23,7 @@ from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_dif
 from .kinematics import Pose
 from .model import UnsteadyFlow
 from .panel import SolverError
-from .simulation import Record, SimulationDiverged
+from .simulation import Record, SimulationDiverged, amalgamation
 from .vehicle import Schedule, VertebraBody
 from .wake import fluid_impulse
 
@@ -92,7 +92,8 @@ class Swimmer:
         self.flow = UnsteadyFlow(self.vb.contour(self.schedule.angle(0.0)), self.ref, s.dt,
                                  s.core_c * c, lifting=case.body.lifting, u_ref=case.u_ref,
                                  rho=s.rho, tol=s.tol, max_iter=s.max_iter,
-                                 wake_fallback=s.wake_fallback == "kinematic")
+                                 wake_fallback=s.wake_fallback == "kinematic",
+                                 amalgamation=amalgamation(s, c))
         self.coupling = COUPLINGS[case.vehicle.coupling]
         self.rec = FreeRecord(c, case.u_ref, s.rho, case.vehicle.cg_c, span=self.span)
         self.rec.added_mass_body = self.span * added_mass(self.flow.body_panels,
@@ -159,6 +160,14 @@ class Swimmer:
                                      f"{s.max_speed_factor:g} x the initial speed",
                                      self.finish())
 
+    def outline(self) -> np.ndarray:
+        """Inertial body outline (N+1, 2) at the current state and deflection."""
+        from .model import rotation
+
+        R = rotation(self.state.theta)
+        nodes = self.vb.contour(self.theta_te())
+        return np.array([self.state.x, self.state.y]) + (nodes - self.ref) @ R.T
+
     def finish(self) -> FreeRecord:
         return _finish(self.rec, self.flow)
 
@@ -178,4 +187,5 @@ def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None)
 def _finish(rec: FreeRecord, flow: UnsteadyFlow) -> FreeRecord:
     rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
     rec.vortices_moved = flow.vortices_moved
+    rec.vortices_merged = flow.vortices_merged
     return rec

@@ -170,6 +170,7 @@ def summary(rec, status: str = "completed", message: str = "") -> dict:
             "n_vortices": int(a["n_vortices"][-1]) + 1,
             "vortices_moved_out_of_body": int(rec.vortices_moved),
             "wake_fallback_steps": int(a["wake_fallback"].sum()),
+            "vortices_merged": int(rec.vortices_merged),
         })
         if "theta_te" in a:
             out.update({"speed_end": float(np.hypot(a["u"][-1], a["v"][-1])),

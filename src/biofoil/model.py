@@ -22,7 +22,7 @@ from .geometry import Panels
 from .kinematics import Pose
 from .loads import dphi_dt, integrate_loads, pressure_coefficient
 from .panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
-from .wake import Wake, keep_out_of_body, shed_and_convect
+from .wake import Wake, amalgamate, keep_out_of_body, shed_and_convect
 
 
 def rotation(theta: float) -> np.ndarray:
@@ -61,7 +61,8 @@ class UnsteadyFlow:
 
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
                  lifting: bool = True, u_ref: float = 1.0, rho: float = 1000.0,
-                 tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False):
+                 tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False,
+                 amalgamation: tuple[float, float] | None = None):
         self.ref_point = np.asarray(ref_point, dtype=float)
         self.dt = float(dt)
         self.core = float(core)
@@ -71,6 +72,10 @@ class UnsteadyFlow:
         self.tol = tol
         self.max_iter = max_iter
         self.wake_fallback = bool(wake_fallback)
+        # far-wake amalgamation (d_far [m], frac) or None (wake.amalgamate)
+        self.amalgamation = amalgamation
+        self.vortices_merged = 0
+        self._n_adv = 0
         self.wake = Wake()
         self.vortices_moved = 0  # free vortices pushed out of the body so far (wake.py)
         self.gamma_bound = 0.0
@@ -143,6 +148,12 @@ class UnsteadyFlow:
         if res is None:
             raise RuntimeError("advance() before solve()")
         self.wake = shed_and_convect(res.panels, res.sol, self.wake, self.core, self.dt)
+        self._n_adv += 1
+        if self.amalgamation is not None:
+            d_far, frac = self.amalgamation
+            self.wake, n = amalgamate(self.wake, np.array([res.pose.x, res.pose.y]), d_far,
+                                      frac, self._n_adv)
+            self.vortices_merged += n
         self.gamma_bound = res.sol.gamma_bound
         if self.lifting:
             self._guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)

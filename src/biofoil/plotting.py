@@ -141,3 +141,40 @@ def sweep_plot(out_dir: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
+    """Figs. 12-14 (waypoints, path, trajectory, outlines at start and end) and Fig. 11a
+    (error against time), in chords."""
+    plt = _plt()
+    c = case.body.chord
+    out_dir = Path(out_dir)
+    rec = res.record
+    a = rec.arrays()
+    s = np.linspace(0, res.path.length, 600)
+    pp = res.path.point(s) / c
+    fig, ax = plt.subplots(figsize=(7, 6))
+    ax.plot(pp[:, 0], pp[:, 1], "k--", lw=1, label="path (cubic spline)")
+    w = res.path.waypoints / c
+    ax.plot(w[:, 0], w[:, 1], "k+", ms=12, mew=2, label="waypoints")
+    ax.plot(a["x"] / c, a["y"] / c, "tab:red", lw=1.5, label="vehicle (centre of mass)")
+    for _t, nodes, _ in (rec.snapshots[:1] + rec.snapshots[-1:]):
+        ax.fill(nodes[:, 0] / c, nodes[:, 1] / c, fc="tab:blue", ec="navy", alpha=0.5)
+    ax.set(xlabel="x / c", ylabel="y / c", aspect="equal", title=title or "navigation")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    f1 = out_dir / "trajectory.png"
+    fig.savefig(f1, dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    V = np.mean(np.hypot(a["u"], a["v"]))
+    ax.plot(a["time"][: len(res.error_c)] * V / c, res.error_c, "k-")
+    ax.set(xlabel="t V / c", ylabel="error / c",
+           title=f"navigation error (rms {np.sqrt(np.mean(res.error_c ** 2)):.3f} c)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    f2 = out_dir / "error.png"
+    fig.savefig(f2, dpi=120)
+    plt.close(fig)
+    return [f1, f2]

@@ -58,6 +58,7 @@ class Record:
     wake_fallback: list = field(default_factory=list)
     final_wake: np.ndarray | None = None
     vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
+    vortices_merged: int = 0  # far-wake amalgamations (wake.amalgamate)
 
     def add(self, r: StepResult, n_vort: int) -> None:
         p = r.pose
@@ -111,13 +112,22 @@ def reference_c(case: Case) -> float:
     return case.motion.pivot_c if case.motion.kind == "pitch" else case.body.ref
 
 
+def amalgamation(solver, chord: float) -> tuple[float, float] | None:
+    """(d_far [m], frac) for UnsteadyFlow, or None when amalgamation is off."""
+    if solver.amalgamate_far_c <= 0:
+        return None
+    return solver.amalgamate_far_c * chord, solver.amalgamate_frac
+
+
 def make_flow(case: Case) -> UnsteadyFlow:
     b, s = case.body, case.solver
+    c = b.chord
     contour = make_contour(b.shape, b.n_panels, b.chord)
     ref_c = reference_c(case)
     return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
                         lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
-                        max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic")
+                        max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic",
+                        amalgamation=amalgamation(s, c))
 
 
 def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
@@ -149,6 +159,7 @@ def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
             progress(k, n)
     rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
     rec.vortices_moved = flow.vortices_moved
+    rec.vortices_merged = flow.vortices_merged
     if keep_flow:
         rec.flow = flow  # type: ignore[attr-defined]
     return rec

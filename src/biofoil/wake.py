@@ -124,3 +124,36 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.nd
         m = 0.5 * (a + b)
         p += sol.wake_panel_circulation * np.array([m[1], -m[0]])
     return rho * p
+
+
+def amalgamate(wake: Wake, center: np.ndarray, d_far: float, frac: float,
+               parity: int = 0) -> tuple[Wake, int]:
+    """Merge neighbouring shed vortices of the far wake (a controlled approximation, off by
+    default): vortices j, j+1 (consecutive in shedding order, j of the given parity) are
+    replaced by one of circulation Gamma_j + Gamma_j+1 at their circulation-weighted centroid
+    (circulation and its first moment conserved) when both are farther than ``d_far`` from
+    ``center``, have the same sign, and lie closer together than ``frac`` times their distance
+    from ``center``. The potential's unwrapped angle is averaged the same way, so the surface
+    potential stays continuous to first order. Returns the new wake and the number of merges."""
+    m = wake.m
+    if m < 2:
+        return wake, 0
+    p, g = wake.pos, wake.gamma
+    r = np.hypot(p[:, 0] - center[0], p[:, 1] - center[1])
+    j = np.arange(parity % 2, m - 1, 2)
+    sep = np.hypot(*(p[j + 1] - p[j]).T)
+    rr = 0.5 * (r[j] + r[j + 1])
+    ok = ((r[j] > d_far) & (r[j + 1] > d_far) & (g[j] * g[j + 1] > 0) & (sep < frac * rr)
+          & np.isfinite(wake.beta[j]) & np.isfinite(wake.beta[j + 1]))
+    j = j[ok]
+    if len(j) == 0:
+        return wake, 0
+    gs = g[j] + g[j + 1]
+    w1, w2 = g[j] / gs, g[j + 1] / gs
+    pos, gam, beta = p.copy(), g.copy(), wake.beta.copy()
+    pos[j] = w1[:, None] * p[j] + w2[:, None] * p[j + 1]
+    gam[j] = gs
+    beta[j] = w1 * wake.beta[j] + w2 * wake.beta[j + 1]
+    keep = np.ones(m, dtype=bool)
+    keep[j + 1] = False
+    return Wake(pos[keep], gam[keep], beta[keep]), int(len(j))

@@ -1,0 +1,227 @@
+"""Autonomous waypoint navigation, the paper's procedure (steps 1-7):
+
+1. at the sampling instant t_i, the look-ahead distance Delta_x = V Delta_T;
+2. the path point ahead whose forward coordinate (along the nose) is Delta_x;
+3. its lateral coordinate in body axes is Delta_y;
+4. dy_bar = Delta_y / (V Delta_T), K and dtheta from the history (over Delta_T2);
+5. the network gives theta_TE,i+1, clipped to the angle limit and reached by a linear ramp
+   over Delta_T2 (clipped to the rate limit);
+6. the panel method simulates to the next sampling instant;
+7. repeat to the end of the path.
+
+Navigation error: perpendicular distance from the body reference point (centre of mass) to
+the path, in chords.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+DT2 = 0.25  # Delta_T2 of the training data [s]
+
+
+class PathError(ValueError):
+    """Waypoints that cannot make a path."""
+
+
+class Path2D:
+    """Cubic spline through the waypoints, parameterised by arc length (chord-length knots,
+    then re-parameterised on a dense table)."""
+
+    def __init__(self, points, n_dense: int = 4000):
+        p = np.asarray(points, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 2:
+            raise PathError("waypoints.points: expected a list of [x, y] pairs")
+        if len(p) < 2:
+            raise PathError(f"waypoints.points: need at least 2 waypoints, got {len(p)}")
+        if not np.all(np.isfinite(p)):
+            raise PathError("waypoints.points: NaN or infinite coordinate")
+        seg = np.hypot(*np.diff(p, axis=0).T)
+        if np.any(seg <= 1e-12 * max(1.0, np.abs(p).max())):
+            i = int(np.argmin(seg))
+            raise PathError(f"waypoints.points: consecutive duplicates at index {i} and {i + 1}")
+        u = np.concatenate([[0.0], np.cumsum(seg)])
+        sp = CubicSpline(u, p, bc_type="natural")
+        uu = np.linspace(0.0, u[-1], n_dense)
+        xy = sp(uu)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        self.waypoints = p
+        self.length = float(s[-1])
+        self._s, self._xy = s, xy
+        self._u_of_s = np.interp
+        self._uu = uu
+        self._sp = sp
+
+    def point(self, s) -> np.ndarray:
+        u = np.interp(s, self._s, self._uu)
+        return self._sp(u)
+
+    def tangent(self, s) -> np.ndarray:
+        u = np.interp(s, self._s, self._uu)
+        d = self._sp(u, 1)
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+    def curvature(self, s) -> np.ndarray:
+        u = np.interp(s, self._s, self._uu)
+        d1, d2 = self._sp(u, 1), self._sp(u, 2)
+        return np.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / np.linalg.norm(
+            d1, axis=-1) ** 3
+
+    def project(self, x: np.ndarray, s_hint: float | None = None, window: float | None = None):
+        """(arc length of the closest path point, distance). Searching near ``s_hint`` keeps
+        the projection from jumping to another branch of a self-approaching path."""
+        xy, s = self._xy, self._s
+        if s_hint is not None and window is not None:
+            m = (s >= s_hint - window) & (s <= s_hint + window)
+            xy, s = xy[m], s[m]
+        d = np.hypot(xy[:, 0] - x[0], xy[:, 1] - x[1])
+        i = int(np.argmin(d))
+        # refine on the neighbouring segments
+        lo, hi = max(i - 1, 0), min(i + 1, len(s) - 1)
+        best_s, best_d = s[i], d[i]
+        for j in range(lo, hi):
+            a, b = xy[j], xy[j + 1]
+            ab = b - a
+            t = float(np.clip((x - a) @ ab / max(ab @ ab, 1e-300), 0.0, 1.0))
+            q = a + t * ab
+            dd = float(np.hypot(*(x - q)))
+            if dd < best_d:
+                best_d, best_s = dd, s[j] + t * (s[j + 1] - s[j])
+        return float(best_s), float(best_d)
+
+    def tight_segments(self, min_radius: float) -> list[int]:
+        """Indices of waypoint segments where the path turns tighter than ``min_radius``."""
+        out = []
+        w_s = [self.project(w)[0] for w in self.waypoints]
+        for i in range(len(w_s) - 1):
+            ss = np.linspace(w_s[i], w_s[i + 1], 50)
+            if np.any(self.curvature(ss) * min_radius > 1.0):
+                out.append(i)
+        return out
+
+
+@dataclass
+class NavResult:
+    record: object                 # FreeRecord of the run
+    path: Path2D
+    t_sample: list = field(default_factory=list)
+    commands_deg: list = field(default_factory=list)
+    error_c: np.ndarray | None = None  # per recorded step, chords
+    completed: bool = False
+    final_distance_c: float = np.nan
+
+    def summary(self, chord: float) -> dict:
+        a = self.record.arrays()
+        e = self.error_c
+        return {"rms_error_c": float(np.sqrt(np.mean(e**2))), "max_error_c": float(e.max()),
+                "final_distance_c": float(self.final_distance_c),
+                "mean_speed": float(np.mean(np.hypot(a["u"], a["v"]))),
+                "duration_s": float(a["time"][-1]), "completed": bool(self.completed),
+                "n_commands": len(self.commands_deg),
+                "wake_fallback_steps": int(a["wake_fallback"].sum())}
+
+
+class PaperController:
+    """The paper's network controller (steps 1-5). ``act`` returns theta_TE,i+1 [rad]."""
+
+    name = "paper-nn"
+
+    def __init__(self, network, lookahead_s: float, chord: float):
+        self.net, self.lookahead, self.c = network, lookahead_s, chord
+
+    def reset(self):
+        pass
+
+    def act(self, obs: dict) -> float:
+        V = obs["speed"]
+        x = np.array([[np.degrees(obs["theta_te"]),
+                       (obs["theta_te"] - obs["theta_te_prev"]) * self.c / (V * DT2),
+                       obs["dy"] / (V * self.lookahead),
+                       np.degrees(obs["theta"] - obs["theta_prev"])]])
+        return float(np.radians(self.net.predict(x)[0]))
+
+
+def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: float,
+             max_time_s: float, progress=None) -> NavResult:
+    """Run the procedure on a free-swimming case (its [schedule] is ignored)."""
+    from .freeswim import Swimmer
+    from .vehicle import Schedule
+
+    sw = Swimmer(case)
+    c = case.body.chord
+    v = case.vehicle
+    max_te, max_rate = np.radians(v.max_te_deg), np.radians(v.max_te_rate_deg_s)
+    dt = case.solver.dt
+    per = max(1, int(round(sampling_s / dt)))
+    lag = max(1, int(round(DT2 / dt)))
+    n_max = int(round(max_time_s / dt))
+    controller.reset()
+    res = NavResult(sw.rec, path)
+    hist_theta, hist_te = [sw.state.theta], [sw.theta_te()]
+    s_hint = path.project(np.array([sw.state.x, sw.state.y]))[0]
+    tight = path.tight_segments(2.0 * c)
+    if tight:
+        warnings.warn(f"path segments {tight} turn tighter than 2 chords; the vehicle may "
+                      "not follow them", stacklevel=2)
+    errors = []
+    k = 0
+    while k < n_max:
+        st = sw.state
+        X = np.array([st.x, st.y])
+        s_now, _ = path.project(X, s_hint, 4.0 * c)
+        s_hint = s_now
+        if s_now >= path.length - 0.05 * c or (path.length - s_now < 0.5 * c and
+                                                np.hypot(*(X - path.point(path.length)))
+                                                < 0.5 * c):
+            res.completed = True
+            break
+        if k % per == 0:
+            V = float(np.hypot(st.u, st.v))
+            fwd = np.array([-np.cos(st.theta), -np.sin(st.theta)])   # nose direction
+            ey = np.array([-np.sin(st.theta), np.cos(st.theta)])     # body y axis
+            target = _lookahead_point(path, X, fwd, s_now, V * lookahead_s)
+            i_prev = max(0, len(hist_theta) - 1 - lag)
+            obs = {"speed": V, "dy": float((target - X) @ ey), "theta": st.theta,
+                   "theta_prev": hist_theta[i_prev], "theta_te": sw.theta_te(),
+                   "theta_te_prev": hist_te[i_prev], "target": target, "x": X}
+            cmd = float(np.clip(controller.act(obs), -max_te, max_te))
+            now = sw.theta_te()
+            ramp = max(DT2, abs(cmd - now) / max_rate)
+            t0 = sw.t
+            sw.schedule = Schedule((t0, t0 + ramp), (now, cmd))
+            res.t_sample.append(t0)
+            res.commands_deg.append(float(np.degrees(cmd)))
+        sw.step()
+        k += 1
+        hist_theta.append(sw.state.theta)
+        hist_te.append(sw.theta_te())
+        errors.append(path.project(np.array([sw.state.x, sw.state.y]), s_hint, 4.0 * c)[1] / c)
+        if progress:
+            progress(min(s_now / path.length, 1.0))
+    sw.rec.snapshots.append((sw.t, sw.outline(),
+                             np.column_stack([sw.flow.wake.pos, sw.flow.wake.gamma])))
+    res.record = sw.finish()
+    res.error_c = np.asarray(errors) if errors else np.zeros(1)
+    X = np.array([sw.state.x, sw.state.y])
+    res.final_distance_c = float(np.hypot(*(X - path.point(path.length))) / c)
+    return res
+
+
+def _lookahead_point(path: Path2D, X, fwd, s_now, dist) -> np.ndarray:
+    """The path point beyond ``s_now`` whose forward coordinate (X + d fwd) is ``dist``; the
+    path end if none."""
+    ss = np.linspace(s_now, min(path.length, s_now + 4.0 * dist + 1e-9), 400)
+    pts = path.point(ss)
+    f = (pts - X) @ fwd - dist
+    i = np.nonzero(f >= 0)[0]
+    if len(i) == 0:
+        return path.point(min(path.length, s_now + dist))
+    j = int(i[0])
+    if j == 0:
+        return pts[0]
+    a = f[j - 1] / (f[j - 1] - f[j])
+    return pts[j - 1] + a * (pts[j] - pts[j - 1])
