@@ -378,6 +378,85 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
                    f"{output}")
 
 
+@app.command()
+def train(table: Path = typer.Argument(..., help="Sweep directory (or its cases.csv)"),
+          output: Path = typer.Option(..., "-o", "--output", help="Model file (JSON)"),
+          seed: int = typer.Option(0, "--seed"),
+          json_out: bool = typer.Option(False, "--json", help="Print the training report"),
+          quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """Train the paper's controller network on a sweep table (mirror-augmented)."""
+    from .network import ModelError
+    from .network import train as fit_network
+
+    _check_writable(output)
+    try:
+        net, rep = fit_network(table, seed=seed)
+    except ModelError as exc:
+        _fail(str(exc))
+    net.save(output)
+    if json_out:
+        typer.echo(json.dumps(rep, indent=1))
+    elif not quiet:
+        h = rep["chosen_held_out"]
+        typer.echo(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
+                   f"rms {h['rms_deg']:.3f} deg, max {h['max_abs_deg']:.3f} deg; all data "
+                   f"sse fraction {rep['all_data']['sse_fraction']:.2e}; wrote {output}")
+
+
+def _floats(text: str, name: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.replace(" ", "").split(",") if v]
+    except ValueError:
+        _fail(f"{name}: expected comma-separated numbers, got {text!r}")
+    if not vals or any(not v > 0 for v in vals):
+        _fail(f"{name}: values must be positive, got {text!r}")
+    return vals
+
+
+@app.command()
+def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output directory"),
+             radii: str = typer.Option("2,4,8,16,32", "--radii", help="R/c values"),
+             speeds: str = typer.Option("1.2,1.7,2.2", "--speeds", help="V/c values [1/s]"),
+             length_c: float = typer.Option(20.0, "--length-c", help="Arc length / c"),
+             controllers: str = typer.Option("paper-nn", "--controllers"),
+             model: Path | None = typer.Option(None, "--model"),
+             workers: int | None = typer.Option(None, "--workers"),
+             scheduler: str | None = typer.Option(None, "--scheduler"),
+             dt: float = typer.Option(0.0025, "--dt"),
+             quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
+    from . import errormap as em
+
+    rs, vs = _floats(radii, "--radii"), _floats(speeds, "--speeds")
+    ctrls = [c for c in controllers.split(",") if c]
+    for c in ctrls:
+        if c != "paper-nn":
+            _fail(f"--controllers: unknown controller {c!r} (available: paper-nn)")
+    if not length_c > 0 or not dt > 0:
+        _fail("--length-c and --dt must be positive")
+    if model is not None:
+        from .network import ModelError, load
+
+        try:
+            load(model)
+        except ModelError as exc:
+            _fail(str(exc))
+    _check_writable(output / "x")
+    runs = [em.ArcRun(r, v, c, length_c=length_c, dt=dt) for c in ctrls for r in rs for v in vs]
+    rows = _with_sweep_progress(
+        lambda cb: em.run_errormap(runs, output, workers, scheduler,
+                                   str(model) if model else None, cb), quiet)
+    from .plotting import errormap_plots
+
+    errormap_plots(rows, output)
+    if not quiet:
+        for r in rows:
+            typer.echo(f"{r['controller']} R/c={r['radius_c']:g} V/c={r['speed_c']:g}: rms "
+                       f"{r['rms_error_c']:.4f} c, max {r['max_error_c']:.4f} c, "
+                       f"completed {r['completed']}")
+        typer.echo(f"wrote {output / 'errormap.csv'}")
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -178,3 +178,39 @@ def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
     fig.savefig(f2, dpi=120)
     plt.close(fig)
     return [f1, f2]
+
+
+def errormap_plots(rows: list[dict], out_dir: Path) -> list[Path]:
+    """Fig. 11b (rms error against R/c per speed) and Fig. 11a (the R/c = 16, V/c = 1.2
+    trace)."""
+    plt = _plt()
+    out_dir = Path(out_dir)
+    files = []
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for ctrl in sorted({r["controller"] for r in rows}):
+        for v in sorted({r["speed_c"] for r in rows}):
+            rr = sorted((r for r in rows if r["controller"] == ctrl and r["speed_c"] == v),
+                        key=lambda r: r["radius_c"])
+            ax.plot([r["radius_c"] for r in rr], [r["rms_error_c"] for r in rr], "o-",
+                    label=f"{ctrl}, V/c = {v:g}")
+    ax.set(xscale="log", xlabel="R / c", ylabel="rms error / c",
+           title="navigation error on circular arcs (paper Fig. 11b)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    files.append(out_dir / "errormap.png")
+    fig.savefig(files[-1], dpi=120)
+    plt.close(fig)
+    tr = next((r["_trace"] for r in rows if r.get("_trace")), None)
+    if tr:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        t = np.asarray(tr["t"])
+        ax.plot(t * 1.2, tr["error_c"], "k-")
+        ax.set(xlabel="t V / c", ylabel="error / c",
+               title="R/c = 16, V/c = 1.2 (paper Fig. 11a)")
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        files.append(out_dir / "error_trace_R16_V1.2.png")
+        fig.savefig(files[-1], dpi=120)
+        plt.close(fig)
+    return files
