@@ -211,3 +211,16 @@ def test_free_divergence_exit_3_keeps_partial(tmp_path):
     assert "diverged at step" in p.stderr and "Traceback" not in p.stderr
     ds = xr.open_dataset(out, engine="h5netcdf")
     assert ds.attrs["status"] == "diverged" and ds.sizes["time"] > 5
+
+
+def test_demo_quick_produces_the_page(tmp_path):
+    out = tmp_path / "demo"
+    p = biofoil("demo", "--quick", "-o", out)
+    assert p.returncode == 0, p.stderr
+    assert "index.html" in p.stdout
+    page = (out / "index.html").read_text()
+    for f in ("trajectory.png", "error.png", "wake.png", "animation.gif", "navigation.nc",
+              "summary.json", "validation.json"):
+        assert (out / f).stat().st_size > 100, f
+        assert f in page
+    assert json.loads((out / "summary.json").read_text())["completed"] is True

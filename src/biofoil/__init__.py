@@ -1,3 +1,42 @@
-"""biofoil: 2-D unsteady panel method for a biomimetic underwater vehicle."""
+"""biofoil: 2-D unsteady panel method for a biomimetic underwater vehicle (Galls & Rediniotis).
+
+The notebook API (SI units; inertial frame x right, y up, angles counter-clockwise; see
+docs/conventions.md):
+
+    load_case(path)            -> a validated case (prescribed, free-swimming or navigation)
+    parse_case(dict)           -> the same from a dictionary
+    run_case(case)             -> Record of a prescribed-motion run (time histories)
+    run_free(case)             -> FreeRecord of a free-swimming vehicle
+    navigate(case, path, controller, sampling_s, lookahead_s, max_time_s) -> NavResult
+    Path2D(points)             -> the waypoint path (cubic spline by arc length)
+    PaperController(net, lookahead_s, chord), load_model(path), shipped_model()
+    run_sweep(cases, spec, out_dir), paper_cases(), random_cases(n, seed), SweepSpec
+    train(table)               -> (Network, report)
+    run_validation(names)      -> validation results with measured deviations
+
+Everything is imported lazily, so `import biofoil` stays light.
+"""
 
 __version__ = "0.1.0"
+
+_API = {
+    "load_case": ("config", "load_case"), "parse_case": ("config", "parse_case"),
+    "run_case": ("simulation", "run_case"), "run_free": ("freeswim", "run_free"),
+    "navigate": ("navigation", "navigate"), "Path2D": ("navigation", "Path2D"),
+    "PaperController": ("navigation", "PaperController"),
+    "load_model": ("network", "load"), "shipped_model": ("network", "load_shipped"),
+    "train": ("network", "train"), "run_sweep": ("sweep", "run_sweep"),
+    "paper_cases": ("sweep", "paper_cases"), "random_cases": ("sweep", "random_cases"),
+    "SweepSpec": ("sweep", "SweepSpec"), "CaseSpec": ("sweep", "CaseSpec"),
+    "run_validation": ("validation.cases", "run_validation"),
+}
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name):
+    if name in _API:
+        import importlib
+
+        mod, attr = _API[name]
+        return getattr(importlib.import_module(f".{mod}", __name__), attr)
+    raise AttributeError(f"module 'biofoil' has no attribute {name!r}")

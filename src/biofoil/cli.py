@@ -457,6 +457,39 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
         typer.echo(f"wrote {output / 'errormap.csv'}")
 
 
+@app.command()
+def demo(output: Path = typer.Option(Path("biofoil-demo"), "-o", "--output",
+                                     help="Output directory"),
+         quick: bool = typer.Option(False, "--quick", help="A short path (smoke test)"),
+         quiet: bool = typer.Option(False, "--quiet", "-q")):
+    """The main job: validation summary, square navigation, figures, GIF, index.html."""
+    _check_writable(output / "x")
+    from .demo import run_demo
+
+    if quiet or not sys.stderr.isatty():
+        def prog(msg, frac):
+            if not quiet:
+                pct = int(100 * frac)
+                if pct % 10 == 0 and getattr(prog, "last", None) != pct:
+                    prog.last = pct
+                    typer.echo(f"  demo: {msg} ({pct} %)", err=True)
+
+        res = run_demo(output, prog, quick)
+    else:
+        from rich.progress import BarColumn, Progress, TimeElapsedColumn
+
+        with Progress("[progress.description]{task.description}", BarColumn(),
+                      TimeElapsedColumn()) as p:
+            task = p.add_task("demo", total=1.0)
+            res = run_demo(output, lambda m, f: p.update(task, completed=f, description=m),
+                           quick)
+    nav = res["navigation"]
+    typer.echo(f"validation passed: {res['validation_passed']}; navigation rms error "
+               f"{nav['rms_error_c']:.4f} c, max {nav['max_error_c']:.4f} c")
+    typer.echo(f"open {output / 'index.html'} (figures, animation.gif, navigation.nc, "
+               "summary.json are beside it)")
+
+
 def main() -> None:
     """Console-script entry point."""
     app()
