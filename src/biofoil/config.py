@@ -27,12 +27,8 @@ PosFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
 
 
-class Body(_Strict):
-    shape: str = "naca0012"
+class _Panelled(_Strict):
     n_panels: Annotated[int, Field(ge=8)] = 40
-    chord: PosFloat = 1.0
-    ref_c: float | None = None      # reference point x / c; default 0.25 (cylinder 0.5)
-    lifting: bool | None = None     # default: False for a cylinder, True otherwise
 
     @field_validator("n_panels")
     @classmethod
@@ -40,6 +36,13 @@ class Body(_Strict):
         if v % 2:
             raise ValueError(f"must be even (got {v})")
         return v
+
+
+class Body(_Panelled):
+    shape: str = "naca0012"
+    chord: PosFloat = 1.0
+    ref_c: float | None = None      # reference point x / c; default 0.25 (cylinder 0.5)
+    lifting: bool | None = None     # default: False for a cylinder, True otherwise
 
     @field_validator("shape")
     @classmethod
@@ -144,18 +147,10 @@ class Case(_Strict):
 # --------------------------------------------------------------------------------------------
 # Free-swimming vehicle (the paper's defaults)
 # --------------------------------------------------------------------------------------------
-class VehicleBody(_Strict):
+class VehicleBody(_Panelled):
     shape: str = "naca0012"           # symmetric NACA 4-digit thickness: "naca00XX"
-    n_panels: Annotated[int, Field(ge=8)] = 40
     chord: PosFloat = 0.612
     lifting: bool = True
-
-    @field_validator("n_panels")
-    @classmethod
-    def _even(cls, v: int) -> int:
-        if v % 2:
-            raise ValueError(f"must be even (got {v})")
-        return v
 
     @field_validator("shape")
     @classmethod

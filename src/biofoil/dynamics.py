@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import Panels
+from .kinematics import Pose
 from .panel import BodyMatrices
 
 
@@ -48,13 +49,9 @@ def added_mass(panels: Panels, mats: BodyMatrices, ref: np.ndarray, rho: float) 
 
 
 @dataclass(frozen=True)
-class RigidState:
-    x: float
-    y: float
-    theta: float
-    u: float
-    v: float
-    omega: float
+class RigidState(Pose):
+    """The free body's state: a Pose (centre of mass, pitch, inertial velocities) that the
+    dynamics integrates."""
 
     def body_velocity(self) -> np.ndarray:
         """(u_b, v_b, omega): velocity in body axes."""

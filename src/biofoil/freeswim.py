@@ -20,7 +20,6 @@ import numpy as np
 
 from .config import FreeCase
 from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_difference
-from .kinematics import Pose
 from .model import UnsteadyFlow
 from .panel import SolverError
 from .simulation import Record, SimulationDiverged, amalgamation
@@ -124,9 +123,8 @@ class Swimmer:
         flow, vb, state, span = self.flow, self.vb, self.state, self.span
         th_te, rate = self.schedule.angle(t), self.schedule.rate(t)
         flow.set_shape(vb.contour(th_te))
-        pose = Pose(state.x, state.y, state.theta, state.u, state.v, state.omega)
         try:
-            r = flow.solve(t, pose, vb.contour_rate(th_te, rate))
+            r = flow.solve(t, state, vb.contour_rate(th_te, rate))
         except (SolverError, np.linalg.LinAlgError, FloatingPointError) as exc:
             raise SimulationDiverged(k, t, str(exc), self.finish()) from None
         force = span * np.array([r.fx, r.fy])
