@@ -122,7 +122,8 @@ def reference_run(n_steps, approximate: bool = False):
     from .config import parse_case
     from .freeswim import run_free
 
-    solver = {"dt": 0.0025, "t_end": n_steps * 0.0025, **(AMALGAMATION if approximate else {})}
+    solver = {"dt": 0.0025, "t_end": n_steps * 0.0025,
+              **(AMALGAMATION if approximate else {"amalgamate_far_c": 0.0})}
     case = parse_case({"schedule": {"times": [0.25, 1.25], "theta_te_deg": [0.0, 5.0]},
                        "solver": solver, "output": {"n_snapshots": 0}})
     t = time.perf_counter()
