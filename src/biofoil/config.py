@@ -121,6 +121,17 @@ class Solver(_Strict):
     amalgamate_far_c: NonNegFloat = 0.0     # merge only beyond this distance / chord
     amalgamate_frac: Annotated[float, Field(gt=0, le=1)] = 0.1
 
+    @model_validator(mode="after")
+    def _steps(self):
+        return _check_steps(self)
+
+
+def _check_steps(solver):
+    n = solver.t_end / solver.dt
+    if n > solver.max_steps:
+        raise ValueError(f"t_end / dt = {n:.0f} steps exceeds max_steps = {solver.max_steps}")
+    return solver
+
 
 class Output(_Strict):
     every: Annotated[int, Field(ge=1)] = 1               # record every n-th step
@@ -131,13 +142,6 @@ class Case(_Strict):
     motion: Motion = Field(default_factory=lambda: Impulsive(kind="impulsive"))
     solver: Solver = Solver()
     output: Output = Output()
-
-    @model_validator(mode="after")
-    def _steps(self):
-        n = self.solver.t_end / self.solver.dt
-        if n > self.solver.max_steps:
-            raise ValueError(f"solver: t_end / dt = {n:.0f} steps exceeds max_steps")
-        return self
 
     @property
     def u_ref(self) -> float:
@@ -243,9 +247,6 @@ class FreeCase(_Strict):
                 raise ValueError(f"schedule: rate {rate:g} deg/s between t = "
                                  f"{self.schedule.times[i]:g} and {self.schedule.times[i + 1]:g}"
                                  f" s exceeds max_te_rate_deg_s = {v.max_te_rate_deg_s:g}")
-        n = self.solver.t_end / self.solver.dt
-        if n > self.solver.max_steps:
-            raise ValueError(f"solver: t_end / dt = {n:.0f} steps exceeds max_steps")
         return self
 
     @property
