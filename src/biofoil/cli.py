@@ -19,9 +19,115 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="2-D unsteady panel method for a biomimetic underwater vehicle.")
 
 
+def _one_line(msg: object) -> str:
+    """``msg`` with its whitespace (newlines included) collapsed: messages are one line."""
+    return " ".join(str(msg).split())
+
+
 def _fail(msg: str, code: int = 2) -> None:
-    typer.echo(f"error: {msg}", err=True)
+    typer.echo(f"error: {_one_line(msg)}", err=True)
     raise typer.Exit(code)
+
+
+class _Out:
+    """What a command prints, by verbosity. ``info``: normal results (stdout; nothing with
+    --quiet). ``detail``: --verbose only, on stderr with the elapsed wall time [s], so that
+    --json output on stdout stays machine-readable. ``warn``: stderr unless --quiet."""
+
+    def __init__(self, quiet: bool = False, verbose: bool = False):
+        import time
+
+        self.quiet, self.verbose = quiet, verbose
+        self.t0 = time.perf_counter()
+
+    def elapsed(self) -> float:
+        """Wall time since the command started [s]."""
+        import time
+
+        return time.perf_counter() - self.t0
+
+    def info(self, msg: str) -> None:
+        if not self.quiet:
+            typer.echo(msg)
+
+    def detail(self, msg: str) -> None:
+        if self.verbose:
+            typer.echo(f"[{self.elapsed():7.1f} s] {msg}", err=True)
+
+    def warn(self, msg: object) -> None:
+        if not self.quiet:
+            typer.echo(f"warning: {_one_line(msg)}", err=True)
+
+    def config(self, cfg: dict) -> None:
+        """The resolved configuration (defaults filled in), one line of JSON."""
+        self.detail(f"resolved config: {json.dumps(cfg, separators=(',', ':'))}")
+
+    def wrote(self, *paths: Path) -> None:
+        """One line per file written (directories: every file below them) with its size."""
+        if not self.verbose:
+            return
+        for p in paths:
+            files = sorted(f for f in Path(p).rglob("*") if f.is_file()) if Path(p).is_dir() \
+                else [Path(p)]
+            for f in files:
+                if f.exists() and not f.name.startswith(".tmp-"):
+                    self.detail(f"wrote {f} ({f.stat().st_size} bytes)")
+
+
+def _setup(quiet: bool, verbose: bool) -> _Out:
+    """Check --quiet/--verbose (both: exit 2) and route Python warnings and log records by them:
+    --quiet hides warnings and log records below ERROR; the default shows warnings and
+    WARNING records as one line each; --verbose also shows INFO records and every warning
+    (DeprecationWarning included) with its category and source line."""
+    import logging
+    import warnings
+
+    if quiet and verbose:
+        _fail("--quiet and --verbose cannot be used together")
+    if quiet:
+        warnings.simplefilter("ignore")
+    elif verbose:
+        warnings.simplefilter("default")
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if quiet:
+            return
+        where = f" ({category.__name__}, {filename}:{lineno})" if verbose else ""
+        typer.echo(f"warning: {_one_line(message)}{where}", err=True)
+
+    warnings.showwarning = show
+
+    class Echo(logging.Handler):
+        def emit(self, record):
+            typer.echo(f"{record.levelname.lower()}: {record.name}: "
+                       f"{_one_line(record.getMessage())}", err=True)
+
+    root = logging.getLogger()
+    for h in [h for h in root.handlers if getattr(h, "_biofoil", False)]:
+        root.removeHandler(h)
+    h = Echo()
+    h._biofoil = True
+    root.addHandler(h)
+    root.setLevel(logging.ERROR if quiet else logging.INFO if verbose else logging.WARNING)
+    return _Out(quiet, verbose)
+
+
+def _write_text_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
+    import os
+    import tempfile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
 
 
 def _version(value: bool):
@@ -36,25 +142,38 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
     """biofoil command line."""
 
 
-def _check_writable(path: Path) -> None:
-    parent = path.resolve().parent
-    if parent.exists() and not parent.is_dir():
-        _fail(f"{path}: parent {parent} is not a directory")
-    probe = parent
-    while not probe.exists():
-        probe = probe.parent
+def _check_writable(path: Path, directory: bool = False) -> None:
+    """Fail (exit 2) before any work when ``path`` cannot be written: as a file, or as a
+    directory (created if missing) when ``directory``. Checks the nearest existing ancestor:
+    it must be a writable directory."""
     import os
 
-    if not os.access(probe, os.W_OK):
-        _fail(f"{path}: output location is not writable")
+    if directory and path.exists() and not path.is_dir():
+        _fail(f"{path}: exists and is not a directory")
+    if not directory and path.is_dir():
+        _fail(f"{path}: is a directory, expected a file name")
+    probe = path.absolute() if directory else path.absolute().parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        _fail(f"{path}: cannot create it, {probe} is a file, not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        _fail(f"{path}: output location {probe} is not writable")
+
+
+_QUIET = typer.Option(False, "--quiet", "-q", help="Errors only: no progress, no warnings, "
+                      "no informational lines (results and --json still print)")
+_VERBOSE = typer.Option(False, "--verbose", "-v", help="Also detail on stderr: resolved "
+                        "configuration, per-step or per-case progress, timings, files written")
 
 
 @app.command()
 def run(case_file: Path = typer.Argument(..., help="TOML case file"),
         output: Path = typer.Option(..., "-o", "--output", help="NetCDF file to write"),
         json_out: bool = typer.Option(False, "--json", help="Print a one-object summary"),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar")):
+        quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Run a case file and write its NetCDF time history."""
+    out = _setup(quiet, verbose)
     from .config import ConfigError, load_case
     from .geometry import GeometryError
 
@@ -75,30 +194,57 @@ def run(case_file: Path = typer.Argument(..., help="TOML case file"),
     _check_writable(output)
     from .io import record_dataset, summary, write_atomic_netcdf
 
+    sv = case.solver
+    out.detail(f"{case_file}: {'free-swimming vehicle' if free else 'prescribed motion'}, "
+               f"{case.body.n_panels} panels, dt = {sv.dt:g} s, t_end = {sv.t_end:g} s "
+               f"({round(sv.t_end / sv.dt)} steps)")
+    out.config(case.model_dump(mode="json"))
     status, message, code = "completed", "", 0
+    t_sim = out.elapsed()
     try:
         if free:
             rec = _with_progress(lambda cb: run_free(case, progress=cb), quiet,
-                                 f"run {case_file.name}")
+                                 f"run {case_file.name}", out)
         else:
             rec = _with_progress(lambda cb: run_case(case, progress=cb, flow=flow), quiet,
-                                 f"run {case_file.name}")
+                                 f"run {case_file.name}", out)
     except SimulationDiverged as exc:
         rec, status, message, code = exc.record, "diverged", str(exc), 3
+    t_sim = out.elapsed() - t_sim
     cfg = case.model_dump(mode="json")
     write_atomic_netcdf(record_dataset(rec, cfg, status, message), output)
+    summ = summary(rec, status, message)
+    out.detail(f"{status}: {summ['steps_recorded']} recorded steps in {t_sim:.2f} s wall")
+    out.detail(f"summary: {json.dumps(summ)}")
+    out.wrote(output)
     if json_out:
-        typer.echo(json.dumps({**summary(rec, status, message), "output": str(output)}))
-    elif not quiet:
-        typer.echo(f"wrote {output}")
+        typer.echo(json.dumps({**summ, "output": str(output)}))
+    else:
+        out.info(f"wrote {output}")
     if code:
         typer.echo(f"error: {message} (partial results written to {output})", err=True)
         raise typer.Exit(code)
 
 
-def _with_progress(fn, quiet: bool, label: str):
+def _text_progress(out: _Out | None, label: str):
+    """A (k, n) progress callback that prints a --verbose line at every tenth of the way
+    (when there is no terminal for a bar); None when not verbose."""
+    if out is None or not out.verbose:
+        return None
+    last = [-1]
+
+    def cb(k, n):
+        tenth = int(10 * k / n) if n else 0
+        if tenth != last[0]:
+            last[0] = tenth
+            out.detail(f"{label}: {k}/{n}" + (f" ({100 * k / n:.0f} %)" if n else ""))
+
+    return cb
+
+
+def _with_progress(fn, quiet: bool, label: str, out: _Out | None = None):
     if quiet or not sys.stderr.isatty():
-        return fn(None)
+        return fn(_text_progress(out, label))
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
     with Progress("[progress.description]{task.description}", BarColumn(),
@@ -119,18 +265,25 @@ def validate(names: list[str] | None = typer.Argument(  # noqa: UP007 (typer nee
              plots: Path | None = typer.Option(None, "--plots",  # noqa: UP007
                                                   help="Write figures and tables here"),
              quick: bool = typer.Option(False, "--quick", help="Reduced resolution"),
-             quiet: bool = typer.Option(False, "--quiet", "-q")):
+             quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Run the named validation cases against their independent references."""
+    out = _setup(quiet, verbose)
     from .validation.cases import CASES, run_validation
 
     for n in names or []:
         if n not in CASES:
             _fail(f"unknown validation case {n!r}; choose from {', '.join(CASES)}")
     if plots is not None:
-        _check_writable(plots / "x")
+        _check_writable(plots, directory=True)
+    out.detail(f"cases: {', '.join(names or CASES)}; "
+               f"{'quick' if quick else 'full'} resolution")
+    last = [out.elapsed()]
 
     def prog(name):
-        if not quiet and not json_out:
+        if verbose:
+            out.detail(f"ran {name} in {out.elapsed() - last[0]:.1f} s")
+            last[0] = out.elapsed()
+        elif not quiet and not json_out:
             typer.echo(f"  ran {name}", err=True)
 
     results = run_validation(list(names) if names else None, quick=quick, progress=prog)
@@ -141,8 +294,9 @@ def validate(names: list[str] | None = typer.Argument(  # noqa: UP007 (typer nee
         from .plotting import validation_plots
 
         plots.mkdir(parents=True, exist_ok=True)
-        validation_plots(results, plots)
-        (plots / "validation.json").write_text(json.dumps(report, indent=2))
+        files = validation_plots(results, plots)
+        files.append(_write_text_atomic(plots / "validation.json", json.dumps(report, indent=2)))
+        out.wrote(*files)
     if json_out:
         typer.echo(json.dumps(report, indent=2))
     else:
@@ -161,40 +315,75 @@ def validate(names: list[str] | None = typer.Argument(  # noqa: UP007 (typer nee
 def plot(netcdf: Path = typer.Argument(..., help="NetCDF written by `biofoil run`"),
          output: Path | None = typer.Option(None, "-o", "--output",
                                                help="PNG to write (default: beside the file)"),
-         quiet: bool = typer.Option(False, "--quiet", "-q")):
+         quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Draw the trajectory with body outlines and the shed wake (paper Figs. 3 and 8)."""
-    if not netcdf.is_file():
+    say = _setup(quiet, verbose)
+    if not netcdf.exists():
         _fail(f"{netcdf}: file not found")
+    if not netcdf.is_file():
+        _fail(f"{netcdf}: not a file")
     out = output or netcdf.with_suffix(".png")
     _check_writable(out)
+    try:  # a biofoil run file? (checked before anything is written)
+        import xarray as xr
+
+        with xr.open_dataset(netcdf, engine="h5netcdf") as ds:
+            missing = [v for v in ("time", "x", "y", "theta") if v not in ds.variables]
+            if missing:
+                _fail(f"{netcdf}: not a `biofoil run` NetCDF file (no variable "
+                      f"{missing[0]!r})")
+            say.detail(f"{netcdf}: {ds.sizes.get('time', 0)} time steps, status "
+                       f"{ds.attrs.get('status', '?')!r}, {ds.sizes.get('snapshot', 0)} "
+                       f"snapshots, {ds.sizes.get('vortex', 0)} wake vortices at the end, "
+                       f"{'free-swimming' if 'theta_te' in ds else 'prescribed motion'}")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        _fail(f"{netcdf}: not a readable NetCDF file ({exc.__class__.__name__}: {exc})")
+    import os
+    import tempfile
+
     from .plotting import plot_run
 
-    try:
-        plot_run(netcdf, out)
-    except (OSError, ValueError, KeyError) as exc:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=out.suffix or ".png", dir=out.parent)
+    os.close(fd)
+    try:  # drawn under a temporary name and renamed: never a half-written figure
+        plot_run(netcdf, Path(tmp))
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
         _fail(f"{netcdf}: cannot plot: {exc.__class__.__name__}: {exc}")
-    if not quiet:
-        typer.echo(f"wrote {out}")
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    say.wrote(out)
+    say.info(f"wrote {out}")
 
 
 @app.command()
 def bench(json_out: bool = typer.Option(False, "--json", help="Print the figures as JSON"),
           quick: bool = typer.Option(False, "--quick", help="Smaller sizes, fewer repeats"),
           output: Path | None = typer.Option(None, "-o", "--output", help="Also write JSON"),
-          quiet: bool = typer.Option(False, "--quiet", "-q")):
+          quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Speed benchmarks: wake kernel, step time, reference run, training cases."""
+    out = _setup(quiet, verbose)
     if output is not None:
         _check_writable(output)
     from .bench import run_bench
 
     def prog(msg):
-        if not quiet and not json_out:
+        if verbose:
+            out.detail(f"bench: {msg}")
+        elif not quiet and not json_out:
             typer.echo(f"  bench: {msg}", err=True)
 
     res = run_bench(quick=quick, progress=prog)
+    for k, v in res.items():  # every measured figure, not only those against the targets
+        if k not in ("vs_targets", "targets"):
+            out.detail(f"{k}: {json.dumps(v)}")
     text = json.dumps(res, indent=2)
     if output is not None:
-        output.write_text(text)
+        _write_text_atomic(output, text)
+        out.wrote(output)
     if json_out:
         typer.echo(text)
     else:
@@ -303,8 +492,10 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
         raise typer.Exit(3)
 
 
-def _with_sweep_progress(fn, quiet: bool):
+def _with_sweep_progress(fn, quiet: bool, out: _Out | None = None, label: str = "sweep"):
     if quiet or not sys.stderr.isatty():
+        if out is not None and out.verbose:  # every finished case
+            return fn(lambda k, n: out.detail(f"{label}: {k}/{n} done"))
         return fn(None)
     from rich.progress import BarColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
 
@@ -490,9 +681,29 @@ def demo(output: Path = typer.Option(Path("biofoil-demo"), "-o", "--output",
                "summary.json are beside it)")
 
 
-def main() -> None:
-    """Console-script entry point."""
-    app()
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point: runs the command in ``argv`` (default: sys.argv[1:]) and
+    exits with its code. Usage errors (unknown option, bad option type, missing argument) are
+    one line on stderr with exit code 2, like every other bad input."""
+    try:  # typer >= 0.2x vendors click as typer._click; older typer runs on click itself
+        from typer._click import exceptions as ce
+    except ImportError:  # pragma: no cover
+        from click import exceptions as ce
+    try:
+        rv = app(args=argv, standalone_mode=False, prog_name="biofoil")
+    except getattr(ce, "NoArgsIsHelpError", ()) as exc:
+        from typer import rich_utils
+
+        rich_utils.rich_format_error(exc)
+        sys.exit(exc.exit_code)
+    except ce.ClickException as exc:
+        cmd = exc.ctx.command_path if getattr(exc, "ctx", None) is not None else "biofoil"
+        typer.echo(f"error: {_one_line(exc.format_message())} (see `{cmd} --help`)", err=True)
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    sys.exit(rv if isinstance(rv, int) else 0)
 
 
 if __name__ == "__main__":  # pragma: no cover
