@@ -412,16 +412,24 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
           dt2: float = typer.Option(0.25, "--dt2", help="Delta_T2 between commands [s]"),
           dt1: float = typer.Option(1.0, "--dt1", help="Delta_T1 look-ahead [s]"),
           max_deg: float = typer.Option(30.0, "--max-deg", help="--random: angle range [deg]"),
-          quiet: bool = typer.Option(False, "--quiet", "-q")):
+          quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Training data: simulate deflection schedules, resumable, local pool or Dask."""
+    import math
+    import os
     from concurrent.futures.process import BrokenProcessPool
 
     from . import sweep as sw
 
+    out = _setup(quiet, verbose)
     if status_dir is not None:
         if not (status_dir / "sweep.json").is_file():
             _fail(f"{status_dir}: not a sweep directory (no sweep.json)")
-        typer.echo(json.dumps(sw.status(status_dir)))
+        try:
+            st = sw.status(status_dir)
+        except (ValueError, KeyError, TypeError) as exc:
+            _fail(f"{status_dir / 'sweep.json'}: corrupt sweep file ({exc.__class__.__name__}: "
+                  f"{exc})")
+        typer.echo(json.dumps(st))
         return
     if output is None:
         _fail("--output DIR is required")
@@ -434,8 +442,8 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
     if workers is not None and workers < 0:
         _fail(f"--workers: must be >= 0 (got {workers})")
     for name, v in (("--dt", dt), ("--dt2", dt2), ("--dt1", dt1), ("--t-cmd0", t_cmd0)):
-        if not v > 0:
-            _fail(f"{name}: must be > 0 (got {v})")
+        if not (v > 0 and math.isfinite(v)):
+            _fail(f"{name}: must be a finite number > 0 (got {v})")
     if t_cmd0 < dt2:
         _fail(f"--t-cmd0 ({t_cmd0}) must be at least --dt2 ({dt2}): the first ramp starts "
               "one Delta_T2 earlier")
@@ -446,10 +454,17 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
         from .config import ConfigError, load_toml
 
         try:
-            base_d = {k: v for k, v in load_toml(base).items()
-                      if k in ("body", "vehicle", "solver")}
+            base_all = load_toml(base)
         except ConfigError as exc:
             _fail(str(exc))
+        known = ("body", "vehicle", "solver", "initial", "schedule", "output", "waypoints",
+                 "navigation")
+        for k, v in base_all.items():
+            if k not in known:
+                _fail(f"{base}: {k}: unknown key (a case file has {', '.join(known)})")
+            if not isinstance(v, dict):
+                _fail(f"{base}: {k}: expected a [{k}] table, got {v!r}")
+        base_d = {k: v for k, v in base_all.items() if k in ("body", "vehicle", "solver")}
     spec = sw.SweepSpec(t_cmd0, dt2, dt1, dt, n_panels, base_d.get("body", {}).get("chord",
                                                                                  0.612), base_d)
     if paper:
@@ -461,17 +476,33 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
     try:  # validate one case file before starting
         from .config import ConfigError, parse_case
 
-        parse_case(sw.case_dict(spec, cases[0]), "sweep case")
+        parse_case(sw.case_dict(spec, cases[0]), f"{base}" if base else "sweep case")
     except ConfigError as exc:
         _fail(str(exc))
-    _check_writable(output / "x")
+    _check_writable(output, directory=True)
+    meta_file = output / "sweep.json"
+    if meta_file.exists():
+        try:
+            json.loads(meta_file.read_text())["spec"]
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            _fail(f"{meta_file}: corrupt sweep file ({exc.__class__.__name__}); use another "
+                  "output directory")
+    pl = sw.plan(cases)
+    out.detail(f"{len(cases)} table rows from {len(pl.canonical)} simulations (mirror "
+               f"symmetry); spec {json.dumps(spec.key())}")
+    if meta_file.exists():
+        out.detail(f"resuming {output}: {json.dumps(sw.status(output, cases))}")
+    where = (f"Dask at {scheduler}" if scheduler else "this process" if workers == 0
+             else f"{workers or os.cpu_count()} local worker processes")
+    out.detail(f"runs on {where}")
     from . import __version__
 
     prov = {"command": "biofoil sweep " + ("--paper" if paper else f"--random {random} "
                                              f"--seed {seed}"), "biofoil_version": __version__}
     try:
         res = _with_sweep_progress(
-            lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb, prov), quiet)
+            lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb, prov), quiet,
+            out, "sweep simulations")
     except ValueError as exc:
         _fail(str(exc))
     except BrokenProcessPool:
@@ -486,6 +517,14 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
 
     if res["rows"]:
         sweep_plot(output)
+    if verbose:
+        for cid in pl.canonical:
+            rec = sw.read_case_file(sw.case_path(output, cid))
+            if rec is not None and rec.get("status") != "ok":
+                out.detail(f"failed {cid}: {rec.get('error', '')}")
+        out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
+        out.detail(f"{output / 'cases'}: {len(list((output / 'cases').glob('*.json')))} case "
+                   "files")
     typer.echo(json.dumps(res) if quiet else f"sweep: {json.dumps(res)}; table in "
                f"{output / 'cases.csv'}, {output / 'cases.nc'}")
     if res["failed"]:
@@ -512,10 +551,11 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
              model: Path | None = typer.Option(None, "--model",
                                                help="Network file (default: shipped)"),
              json_out: bool = typer.Option(False, "--json", help="Print summary.json"),
-             quiet: bool = typer.Option(False, "--quiet", "-q")):
+             quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Navigate the vehicle through the waypoints with the network controller."""
     import warnings
 
+    out = _setup(quiet, verbose)
     from .config import ConfigError, NavCase, load_case
     from .navigation import PaperController, Path2D, PathError
     from .network import ModelError, load, load_shipped
@@ -531,8 +571,13 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
         net = load(mpath) if mpath is not None else load_shipped()
     except (ConfigError, PathError, ModelError) as exc:
         _fail(str(exc))
-    _check_writable(output / "x")
+    _check_writable(output, directory=True)
     nav = case.navigation
+    out.detail(f"{case_file}: {len(case.waypoints.points)} waypoints, path "
+               f"{path.length / case.body.chord:.2f} c long; model "
+               f"{mpath or 'shipped'} ({json.dumps(net.meta.get('hidden'))} hidden, training "
+               f"data sha256 {str(net.meta.get('training_data_sha256', '?'))[:12]})")
+    out.config(case.model_dump(mode="json"))
     from .io import record_dataset, write_atomic_netcdf
     from .navigation import navigate as run_nav
     from .plotting import navigation_plots
@@ -548,11 +593,15 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
                                                     nav.lookahead_s, nav.max_time_s,
                                                     (lambda f: cb(int(1000 * f), 1000))
                                                     if cb else None),
-                                 quiet, f"navigate {case_file.name}")
-        except SimulationDiverged as exc:
-            _fail(str(exc), 3)
+                                 quiet, f"navigate {case_file.name} (path fraction)", out)
+        except SimulationDiverged as exc:  # keep what was computed
+            write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
+                                               "diverged", str(exc)), output / "trajectory.nc")
+            _fail(f"{exc} (partial trajectory written to {output / 'trajectory.nc'})", 3)
     for w in caught:
-        typer.echo(f"warning: {w.message}", err=True)
+        out.warn(w.message)
+    for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
+        out.detail(f"t = {t:7.3f} s: command theta_TE -> {cmd:+7.2f} deg")
     rec = res.record
     output.mkdir(parents=True, exist_ok=True)
     summ = {**res.summary(case.body.chord), "controller": nav.controller,
@@ -560,11 +609,13 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
     write_atomic_netcdf(record_dataset(rec, case.model_dump(mode="json"), status, message),
                         output / "trajectory.nc")
     navigation_plots(res, case, output, title=case_file.stem)
-    (output / "summary.json").write_text(json.dumps(summ, indent=1))
+    _write_text_atomic(output / "summary.json", json.dumps(summ, indent=1))
+    out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} network calls")
+    out.wrote(output)
     if json_out:
         typer.echo(json.dumps(summ))
-    elif not quiet:
-        typer.echo(f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
+    else:
+        out.info(f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
                    f"{summ['max_error_c']:.4f} c, completed {summ['completed']}; wrote "
                    f"{output}")
 
@@ -574,33 +625,46 @@ def train(table: Path = typer.Argument(..., help="Sweep directory (or its cases.
           output: Path = typer.Option(..., "-o", "--output", help="Model file (JSON)"),
           seed: int = typer.Option(0, "--seed"),
           json_out: bool = typer.Option(False, "--json", help="Print the training report"),
-          quiet: bool = typer.Option(False, "--quiet", "-q")):
+          quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Train the paper's controller network on a sweep table (mirror-augmented)."""
+    out = _setup(quiet, verbose)
     from .network import ModelError
     from .network import train as fit_network
 
     _check_writable(output)
+    out.detail(f"training table {table}, seed {seed}")
     try:
         net, rep = fit_network(table, seed=seed)
     except ModelError as exc:
         _fail(str(exc))
+    out.detail(f"{rep['training_rows']} rows (mirror-augmented), sha256 "
+               f"{rep['training_data_sha256'][:12]}")
+    for t in rep["trials"]:
+        out.detail(f"hidden {t['hidden']}: train rms {t['train']['rms_deg']:.3f} deg, "
+                   f"held-out rms {t['held_out']['rms_deg']:.3f} deg, max "
+                   f"{t['held_out']['max_abs_deg']:.3f} deg")
+    out.detail(f"chose {rep['chosen_hidden']} (smallest within 10 % of the best held-out rms); "
+               f"refit on all rows: sse fraction {rep['all_data']['sse_fraction']:.2e}")
     net.save(output)
+    out.wrote(output)
     if json_out:
         typer.echo(json.dumps(rep, indent=1))
-    elif not quiet:
+    else:
         h = rep["chosen_held_out"]
-        typer.echo(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
+        out.info(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
                    f"rms {h['rms_deg']:.3f} deg, max {h['max_abs_deg']:.3f} deg; all data "
                    f"sse fraction {rep['all_data']['sse_fraction']:.2e}; wrote {output}")
 
 
 def _floats(text: str, name: str) -> list[float]:
+    import math
+
     try:
         vals = [float(v) for v in text.replace(" ", "").split(",") if v]
     except ValueError:
         _fail(f"{name}: expected comma-separated numbers, got {text!r}")
-    if not vals or any(not v > 0 for v in vals):
-        _fail(f"{name}: values must be positive, got {text!r}")
+    if not vals or any(not (v > 0 and math.isfinite(v)) for v in vals):
+        _fail(f"{name}: values must be finite and positive, got {text!r}")
     return vals
 
 
@@ -614,8 +678,11 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
              workers: int | None = typer.Option(None, "--workers"),
              scheduler: str | None = typer.Option(None, "--scheduler"),
              dt: float = typer.Option(0.0025, "--dt"),
-             quiet: bool = typer.Option(False, "--quiet", "-q")):
+             quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
+    import math
+
+    out = _setup(quiet, verbose)
     from . import errormap as em
 
     rs, vs = _floats(radii, "--radii"), _floats(speeds, "--speeds")
@@ -623,8 +690,11 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
     for c in ctrls:
         if c != "paper-nn":
             _fail(f"--controllers: unknown controller {c!r} (available: paper-nn)")
-    if not length_c > 0 or not dt > 0:
-        _fail("--length-c and --dt must be positive")
+    for name, v in (("--length-c", length_c), ("--dt", dt)):
+        if not (v > 0 and math.isfinite(v)):
+            _fail(f"{name}: must be a finite number > 0 (got {v})")
+    if workers is not None and workers < 0:
+        _fail(f"--workers: must be >= 0 (got {workers})")
     if model is not None:
         from .network import ModelError, load
 
@@ -632,32 +702,48 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
             load(model)
         except ModelError as exc:
             _fail(str(exc))
-    _check_writable(output / "x")
+    _check_writable(output, directory=True)
     runs = [em.ArcRun(r, v, c, length_c=length_c, dt=dt) for c in ctrls for r in rs for v in vs]
+    where = (f"Dask at {scheduler}" if scheduler else "this process" if workers == 0
+             else "local worker processes")
+    out.detail(f"{len(runs)} arcs: controllers {ctrls}, R/c {rs}, V/c {vs}, length "
+               f"{length_c:g} c, dt {dt:g} s; model {model or 'shipped'}; on {where}")
     rows = _with_sweep_progress(
         lambda cb: em.run_errormap(runs, output, workers, scheduler,
-                                   str(model) if model else None, cb), quiet)
+                                   str(model) if model else None, cb), quiet, out, "errormap arcs")
     from .plotting import errormap_plots
 
     errormap_plots(rows, output)
-    if not quiet:
-        for r in rows:
-            typer.echo(f"{r['controller']} R/c={r['radius_c']:g} V/c={r['speed_c']:g}: rms "
-                       f"{r['rms_error_c']:.4f} c, max {r['max_error_c']:.4f} c, "
-                       f"completed {r['completed']}")
-        typer.echo(f"wrote {output / 'errormap.csv'}")
+    for r in rows:
+        out.info(f"{r['controller']} R/c={r['radius_c']:g} V/c={r['speed_c']:g}: rms "
+                 f"{r['rms_error_c']:.4f} c, max {r['max_error_c']:.4f} c, "
+                 f"completed {r['completed']}")
+        if r.get("status") != "ok":
+            out.detail(f"{r['controller']} R/c={r['radius_c']:g} V/c={r['speed_c']:g}: "
+                       f"{r.get('status')}: {r.get('error', '')}")
+    out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
+    out.info(f"wrote {output / 'errormap.csv'}")
 
 
 @app.command()
 def demo(output: Path = typer.Option(Path("biofoil-demo"), "-o", "--output",
                                      help="Output directory"),
          quick: bool = typer.Option(False, "--quick", help="A short path (smoke test)"),
-         quiet: bool = typer.Option(False, "--quiet", "-q")):
+         quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """The main job: validation summary, square navigation, figures, GIF, index.html."""
-    _check_writable(output / "x")
+    out = _setup(quiet, verbose)
+    _check_writable(output, directory=True)
     from .demo import run_demo
 
-    if quiet or not sys.stderr.isatty():
+    if verbose:  # a line with the wall time at each stage and every tenth of the navigation
+        def prog(msg, frac):
+            key = (msg, int(10 * frac))
+            if getattr(prog, "last", None) != key:
+                prog.last = key
+                out.detail(f"demo: {msg} ({100 * frac:.0f} %)")
+
+        res = run_demo(output, prog, quick)
+    elif quiet or not sys.stderr.isatty():
         def prog(msg, frac):
             if not quiet:
                 pct = int(100 * frac)
@@ -675,10 +761,11 @@ def demo(output: Path = typer.Option(Path("biofoil-demo"), "-o", "--output",
             res = run_demo(output, lambda m, f: p.update(task, completed=f, description=m),
                            quick)
     nav = res["navigation"]
-    typer.echo(f"validation passed: {res['validation_passed']}; navigation rms error "
-               f"{nav['rms_error_c']:.4f} c, max {nav['max_error_c']:.4f} c")
-    typer.echo(f"open {output / 'index.html'} (figures, animation.gif, navigation.nc, "
-               "summary.json are beside it)")
+    out.wrote(output)
+    out.info(f"validation passed: {res['validation_passed']}; navigation rms error "
+             f"{nav['rms_error_c']:.4f} c, max {nav['max_error_c']:.4f} c")
+    out.info(f"open {output / 'index.html'} (figures, animation.gif, navigation.nc, "
+             "summary.json are beside it)")
 
 
 def main(argv: list[str] | None = None) -> None:
