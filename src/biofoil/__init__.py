@@ -13,6 +13,7 @@ docs/conventions.md):
     run_sweep(cases, spec, out_dir), paper_cases(), random_cases(n, seed), SweepSpec
     train(table)               -> (Network, report)
     run_validation(names)      -> validation results with measured deviations
+    WaypointEnv(case, path)    -> the Gymnasium environment (biofoil/Waypoint-v0; docs/envs.md)
 
 Everything is imported lazily, so `import biofoil` stays light.
 """
@@ -29,6 +30,7 @@ _API = {
     "paper_cases": ("sweep", "paper_cases"), "random_cases": ("sweep", "random_cases"),
     "SweepSpec": ("sweep", "SweepSpec"), "CaseSpec": ("sweep", "CaseSpec"),
     "run_validation": ("validation.cases", "run_validation"),
+    "WaypointEnv": ("envs", "WaypointEnv"),
 }
 __all__ = ["__version__", *_API]
 

@@ -384,13 +384,13 @@ class WaypointEnv(gym.Env):
         ax.plot(p.waypoints[:, 0] / c, p.waypoints[:, 1] / c, "k+", ms=8)
         tr = np.array(self._traj) / c
         ax.plot(tr[:, 0], tr[:, 1], color="tab:red", lw=1.2)
-        wk = sw.flow.wake
+        wk, out = sw.flow.wake, sw.outline() / c
+        X = self._xy() / c
+        g = np.asarray(wk.gamma)
+        col = np.where(g > 0, "tab:red", "tab:blue")
         if wk.m:
-            g = np.asarray(wk.gamma)
-            ax.scatter(wk.pos[:, 0] / c, wk.pos[:, 1] / c, s=2, lw=0,
-                       c=np.where(g > 0, "tab:red", "tab:blue"))
-        out = sw.outline() / c
-        ax.fill(out[:, 0], out[:, 1], fc="tab:blue", ec="navy", alpha=0.7)
+            ax.scatter(wk.pos[:, 0] / c, wk.pos[:, 1] / c, s=2, lw=0, c=col)
+        ax.fill(out[:, 0], out[:, 1], fc="tab:blue", ec="navy", alpha=0.8, zorder=3)
         ax.plot(*(self._target / c), "o", mfc="none", mec="tab:green")
         allp = np.vstack([pp, tr, out])
         lo, hi = allp.min(axis=0) - 1.5, allp.max(axis=0) + 1.5
@@ -398,8 +398,22 @@ class WaypointEnv(gym.Env):
         ax.set_xlim(mid[0] - half * W / H, mid[0] + half * W / H)
         ax.set_ylim(mid[1] - half, mid[1] + half)
         ax.set_aspect("equal", adjustable="box")
-        ax.set_title(f"t = {sw.t:.2f} s   error = {abs(self._e) / c:.3f} c", fontsize=8)
+        ax.set_xlabel("x / c", fontsize=7, labelpad=1)
+        ax.set_title(f"t = {sw.t:.2f} s   error = {abs(self._e) / c:.3f} c   "
+                     f"theta_TE = {math.degrees(sw.theta_te()):.1f} deg", fontsize=8)
         ax.tick_params(labelsize=7)
+        # inset: the body and its near wake, 4 chords across, centred on the centre of mass
+        ins = fig.add_axes((0.66, 0.68, 0.3, 0.23))
+        ins.plot(pp[:, 0], pp[:, 1], "k--", lw=0.8)
+        near = (np.hypot(*(wk.pos / c - X).T) < 3.0) if wk.m else np.zeros(0, bool)
+        if near.any():
+            ins.scatter(wk.pos[near, 0] / c, wk.pos[near, 1] / c, s=4, lw=0, c=col[near])
+        ins.fill(out[:, 0], out[:, 1], fc="tab:blue", ec="navy", alpha=0.8)
+        ins.set_xlim(X[0] - 2.0, X[0] + 2.0)
+        ins.set_ylim(X[1] - 1.5, X[1] + 1.5)
+        ins.set_aspect("equal", adjustable="box")
+        ins.set_xticks([])
+        ins.set_yticks([])
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
