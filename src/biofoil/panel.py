@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
+from . import singularities, wakepanel
 from .geometry import Panels
 from .singularities import (
     TWO_PI,
@@ -77,7 +78,7 @@ class BodyMatrices:
     """
 
     An: np.ndarray
-    lu: tuple
+    lu: tuple | None
     At: np.ndarray
     Bn: np.ndarray
     Bt: np.ndarray
@@ -87,14 +88,18 @@ class BodyMatrices:
     path: np.ndarray
     path_w: np.ndarray
     le_node: np.ndarray
-    green_lu: tuple
+    green_lu: tuple | None
     S: np.ndarray
     phi_rigid: np.ndarray
     i_le: int
     perimeter: float
+    Ainv: np.ndarray   # (N, N) inverse of An (the compiled wake-panel iteration, wakepanel.py)
+    Ainv_Bn: np.ndarray  # (N,) An^-1 Bn
+    Ginv: np.ndarray   # (N, N) inverse of (I/2 + D) (Green's identity)
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
+_GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 
 
 def _angle_integral(a: np.ndarray, b: np.ndarray, anchor: np.ndarray) -> np.ndarray:
@@ -120,33 +125,47 @@ def _self_influence(panels: Panels):
 def body_matrices(panels: Panels) -> BodyMatrices:
     """Influence matrices of a body given in its *body frame* (LE node at minimum x)."""
     n = panels.n
-    An, At, Bn, Bt = _self_influence(panels)
-    lu = lu_factor(An)
+    reference = singularities._REFERENCE
+    if reference:
+        An, At, Bn, Bt = _self_influence(panels)
+        S = source_potential(panels.nodes, panels.mid)
+        x, y, ln, _ = local_coords(panels.nodes, panels.mid)
+        th = np.arctan2(y * ln, x * (x - ln) + y * y)  # subtended angle (singularities.py)
+        np.fill_diagonal(th, 0.0)  # principal value on a straight panel
+        TH = th / TWO_PI
+    else:
+        An, At, Bn, Bt, S, TH = singularities.self_matrices(panels.nodes, panels.mid,
+                                                            panels.normal, panels.tangent)
     i_le = panels.i_le
     c_le = panels.mid[i_le]
     anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
-    gx, gw = np.polynomial.legendre.leggauss(16)
     seg = c_le - anchor
-    path = anchor + 0.5 * (gx[:, None] + 1.0) * seg
-    path_w = 0.5 * gw[:, None] * seg[None, :]
+    path = anchor + 0.5 * (_GL16_X[:, None] + 1.0) * seg
+    path_w = 0.5 * _GL16_W[:, None] * seg[None, :]
     us_p, uv_p = panel_influence(panels.nodes, path)
     phi_src = (source_potential(panels.nodes, anchor[None, :])[0]
                + np.einsum("gjk,gk->j", us_p, path_w))
     phi_bound = float(_angle_integral(panels.nodes[:-1], panels.nodes[1:], anchor).sum() / TWO_PI
                       + np.einsum("gjk,gk->", uv_p, path_w))
-    S = source_potential(panels.nodes, panels.mid)
-    x, y, ln, _ = local_coords(panels.nodes, panels.mid)
-    th = np.arctan2(y * ln, x * (x - ln) + y * y)  # subtended angle (singularities.py)
-    np.fill_diagonal(th, 0.0)  # principal value on a straight panel
-    G = 0.5 * np.eye(n) - th / TWO_PI
+    G = 0.5 * np.eye(n) - TH
     # unit rigid motions: dphi/dn = n_x, n_y, (r x n)_z with r from the body-frame origin
     r, nrm = panels.mid, panels.normal
     g = np.column_stack([nrm[:, 0], nrm[:, 1], r[:, 0] * nrm[:, 1] - r[:, 1] * nrm[:, 0]])
-    green_lu = lu_factor(G)
-    phi_rigid = lu_solve(green_lu, S @ g)
+    if reference:
+        lu, green_lu = lu_factor(An), lu_factor(G)
+        Ainv = lu_solve(lu, np.eye(n))
+        phi_rigid = lu_solve(green_lu, S @ g)
+        Ginv = lu_solve(green_lu, np.eye(n))
+    else:
+        # numba elimination: LAPACK's thread start-up dominated these 40 x 40 solves
+        lu = green_lu = None
+        Ainv = singularities.dense_solve(An, np.eye(n))
+        Ginv = singularities.dense_solve(G, np.eye(n))
+        phi_rigid = Ginv @ (S @ g)
     return BodyMatrices(An, lu, At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
                         panels.nodes[i_le].copy(), green_lu, S, phi_rigid, i_le,
-                        panels.perimeter)
+                        panels.perimeter, np.ascontiguousarray(Ainv), Ainv @ Bn,
+                        np.ascontiguousarray(Ginv))
 
 
 # --------------------------------------------------------------------------------------------
@@ -200,6 +219,11 @@ class Instant:
         return self.gamma_w * self.delta
 
 
+def _solve_A(mats: BodyMatrices, b: np.ndarray) -> np.ndarray:
+    """An^-1 b: LAPACK on reference matrices, the stored inverse on compiled ones."""
+    return lu_solve(mats.lu, b) if mats.lu is not None else mats.Ainv @ b
+
+
 def unwrap_angles(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     """Continue ``previous`` angles by the wrapped increments to ``raw`` (same length)."""
     return previous + np.remainder(raw - previous + np.pi, TWO_PI) - np.pi
@@ -242,7 +266,7 @@ def solve_instant(
     te = pan.nodes[0].copy()
 
     if not lifting:
-        sigma = lu_solve(mats.lu, Vn - Fn)
+        sigma = _solve_A(mats, Vn - Fn)
         gamma, gamma_w, delta, theta_w = 0.0, 0.0, 0.0, 0.0
         Cn = Ct = np.zeros(pan.n)
         it, res_w, res_k = 0, 0.0, 0.0
@@ -265,6 +289,11 @@ def solve_instant(
         dref = max(delta, 1e-12)
         r_old = None
         relax = 1.0
+        if not singularities._REFERENCE:
+            return _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta,
+                                           gamma_prev, dt, core, delta, theta_w, dref, bis,
+                                           half_ext, Vn, Fn, Vt, Ft, vscale, te, tol,
+                                           max_iter, fallback)
 
         def kutta_pass(delta, theta_w):
             """Eqs. 1-2 for a given wake panel: sigma = sa + gamma sb, q = qa + gamma qb."""
@@ -272,8 +301,8 @@ def solve_instant(
             Cw = panel_influence(np.array([te, te + delta * e]), pan.mid)[1][:, 0, :]
             Cn = np.einsum("ik,ik->i", Cw, nrm)
             Ct = np.einsum("ik,ik->i", Cw, tan)
-            sa = lu_solve(mats.lu, Vn - Fn - (gamma_prev / delta) * Cn)
-            sb = lu_solve(mats.lu, -(mats.Bn - (P / delta) * Cn))
+            sa = _solve_A(mats, Vn - Fn - (gamma_prev / delta) * Cn)
+            sb = _solve_A(mats, -(mats.Bn - (P / delta) * Cn))
             qa = mats.At @ sa + (gamma_prev / delta) * Ct + Ft - Vt
             qb = mats.At @ sb + mats.Bt - (P / delta) * Ct
             gamma = _kutta_root(qa[0], qb[0], qa[-1], qb[-1], P, gamma_prev, dt)
@@ -337,7 +366,8 @@ def solve_instant(
     # ---- surface potential
     if not lifting and len(vortex_gamma) == 0:
         # single-valued exterior potential with known Neumann data: Green's identity
-        phi = lu_solve(mats.green_lu, mats.S @ Qn)
+        phi = (lu_solve(mats.green_lu, mats.S @ Qn) if mats.green_lu is not None
+               else mats.Ginv @ (mats.S @ Qn))
         beta = np.zeros(0)
     else:
         phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
@@ -345,6 +375,55 @@ def solve_instant(
 
     return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
                    it, res_n, res_k, res_w if lifting else 0.0, fallback_used)
+
+
+def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt,
+                            core, delta, theta_w, dref, bis, half_ext, Vn, Fn, Vt, Ft, vscale,
+                            te, tol, max_iter, fallback) -> Instant:
+    """The lifting branch of :func:`solve_instant` on the compiled iteration
+    (wakepanel.iterate); same equations, same results to rounding."""
+    pan = body.panels
+    P = mats.perimeter
+    Ainv = mats.Ainv
+    s0 = Ainv @ (Vn - Fn)
+    sx = np.ascontiguousarray(vortex_pos[:, 0])
+    sy = np.ascontiguousarray(vortex_pos[:, 1])
+    sg = np.ascontiguousarray(vortex_gamma, dtype=float)
+    Cn, Ct, c, sigma = wakepanel.workspace(pan.n)
+    geo = (pan.nodes, pan.mid, pan.normal, pan.tangent, Ainv, mats.At, mats.Bt, s0,
+           mats.Ainv_Bn, Ft, Vt)
+    status, it, delta, theta_w, gamma, gamma_w, res_w = wakepanel.iterate(
+        delta, theta_w, dref, bis, half_ext, te, body.v_te, *geo, sx, sy, sg, core * core,
+        gamma_prev, P, dt, tol, max_iter, Cn, Ct, c, sigma)
+    if status == wakepanel.NO_KUTTA_ROOT:
+        raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
+    if status == wakepanel.NON_FINITE:
+        raise SolverError("wake-panel iteration produced non-finite values")
+    fallback_used = False
+    if status == wakepanel.NOT_CONVERGED:
+        if not fallback:
+            raise SolverError(
+                f"wake-panel iteration did not converge in {max_iter} iterations "
+                f"(last relative change {res_w:.2e})")
+        wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :])[0] - body.v_te
+        theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
+        delta = max(float(np.hypot(*wk)) * dt, 1e-6 * P)
+        gamma, gamma_w, ok = wakepanel.kutta_pass(delta, theta_w, te, *geo[1:], gamma_prev,
+                                                  P, dt, Cn, Ct, c, sigma)
+        if not ok:
+            raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
+        fallback_used = True
+    Qn = mats.An @ sigma + gamma * mats.Bn + gamma_w * Cn + Fn
+    Qt = mats.At @ sigma + gamma * mats.Bt + gamma_w * Ct + Ft
+    q0, qN = Qt[0] - Vt[0], Qt[-1] - Vt[-1]
+    res_k = abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
+        q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
+    res_n = float(np.abs(Qn - Vn).max()) / vscale
+    q = Qn[:, None] * pan.normal + Qt[:, None] * pan.tangent
+    phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
+                                   vortex_beta, core, te, delta, theta_w, gamma_w)
+    return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
+                   it, res_n, res_k, res_w, fallback_used)
 
 
 def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, vortex_beta,

@@ -247,3 +247,197 @@ def vortex_panel_velocity(a, b, gamma, points):
     _, uv = panel_influence(nodes, np.atleast_2d(points))
     return gamma * uv[:, 0, :]
 
+
+
+# --------------------------------------------------------------------------------------------
+# Body matrices (panels on their own centres), compiled; NumPy reference: panel_influence,
+# source_potential and local_coords above (panel._self_influence, panel.body_matrices)
+# --------------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def self_matrices(nodes, mid, nrm, tan):
+    """(An, At, Bn, Bt, S, TH) of a closed body: normal / tangential velocity at centre i per
+    unit sigma_j and per unit uniform gamma (exterior limit on the own panel: L = 0,
+    Theta = pi), the source-panel potential S_ij, and the subtended angle TH_ij / 2pi with a
+    zero diagonal (principal value, the doublet-panel potential of Green's identity)."""
+    n = mid.shape[0]
+    An = np.empty((n, n))
+    At = np.empty((n, n))
+    S = np.empty((n, n))
+    TH = np.empty((n, n))
+    Bn = np.zeros(n)
+    Bt = np.zeros(n)
+    for j in range(n):
+        ax = nodes[j, 0]
+        ay = nodes[j, 1]
+        dx = nodes[j + 1, 0] - ax
+        dy = nodes[j + 1, 1] - ay
+        l = math.sqrt(dx * dx + dy * dy)
+        tx = dx / l
+        ty = dy / l
+        for i in range(n):
+            rx = mid[i, 0] - ax
+            ry = mid[i, 1] - ay
+            x = rx * tx + ry * ty
+            y = -rx * ty + ry * tx
+            xm = x - l
+            r1sq = x * x + y * y
+            r2sq = xm * xm + y * y
+            th = math.atan2(y * l, x * xm + y * y)
+            t1 = 0.5 * x * math.log(r1sq) if r1sq > 0.0 else 0.0
+            t2 = 0.5 * xm * math.log(r2sq) if r2sq > 0.0 else 0.0
+            S[i, j] = (t1 - t2 - l + y * th) / TWO_PI
+            if i == j:
+                L = 0.0
+                TH[i, j] = 0.0
+                th = math.pi
+            else:
+                L = 0.5 * math.log(r1sq / r2sq)
+                TH[i, j] = th / TWO_PI
+            L /= TWO_PI
+            th /= TWO_PI
+            # source: L t + Theta n; vortex: -Theta t + L n  (n = (-ty, tx))
+            usx = L * tx - th * ty
+            usy = L * ty + th * tx
+            uvx = -th * tx - L * ty
+            uvy = -th * ty + L * tx
+            An[i, j] = usx * nrm[i, 0] + usy * nrm[i, 1]
+            At[i, j] = usx * tan[i, 0] + usy * tan[i, 1]
+            Bn[i] += uvx * nrm[i, 0] + uvy * nrm[i, 1]
+            Bt[i] += uvx * tan[i, 0] + uvy * tan[i, 1]
+    return An, At, Bn, Bt, S, TH
+
+
+@njit(cache=True, error_model="numpy")
+def dense_solve(A, B):
+    """X = A^-1 B by Gaussian elimination with partial pivoting (small dense systems, no BLAS
+    threads: their start-up dominated 40 x 40 solves on a busy machine). Raises on a
+    singular pivot."""
+    n = A.shape[0]
+    M = A.copy()
+    X = B.copy()
+    m = X.shape[1]
+    for k in range(n):
+        p = k
+        big = abs(M[k, k])
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > big:
+                big = abs(M[i, k])
+                p = i
+        if big == 0.0:
+            raise ZeroDivisionError("singular matrix")
+        if p != k:
+            for j in range(n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            for j in range(m):
+                X[k, j], X[p, j] = X[p, j], X[k, j]
+        inv = 1.0 / M[k, k]
+        for i in range(k + 1, n):
+            f = M[i, k] * inv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    M[i, j] -= f * M[k, j]
+                for j in range(m):
+                    X[i, j] -= f * X[k, j]
+    for k in range(n - 1, -1, -1):
+        inv = 1.0 / M[k, k]
+        for j in range(m):
+            s = X[k, j]
+            for i in range(k + 1, n):
+                s -= M[k, i] * X[i, j]
+            X[k, j] = s * inv
+    return X
+
+
+# --------------------------------------------------------------------------------------------
+# Panels acting on distant points: multipole expansion of the whole body (issue [speed])
+# --------------------------------------------------------------------------------------------
+# With q_j = sigma_j - i gamma_j the complex velocity w = u - i v of the panels is
+#     w(z) = sum_j q_j / 2pi  int_j ds / (z - z'),
+# and for |z - z_c| > R = max |z' - z_c| (z_c the node centroid),
+#     1 / (z - z') = sum_k (z' - z_c)^k / (z - z_c)^(k+1),
+# so w(z) = sum_{k<p} a_k / (z - z_c)^(k+1) with the exact panel moments
+#     a_k = sum_j q_j l_j / (2 pi (b_j - a_j)) [(b_j - z_c)^(k+1) - (a_j - z_c)^(k+1)] / (k+1)
+# (Greengard & Rokhlin 1987, the 2-D multipole expansion). The truncation error is at most
+#     sum_j |q_j| l_j / 2pi  (R / r)^p / (r - R),   r = |z - z_c|,
+# below 1e-7 of the monopole scale for r >= FAR_RADIUS R at FAR_ORDER = 24 terms. Points
+# nearer than FAR_RADIUS R are summed directly.
+FAR_RADIUS = 2.0
+FAR_ORDER = 24
+
+
+@njit(cache=True, error_model="numpy")
+def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, out):
+    n = nodes.shape[0] - 1
+    zc = 0.0 + 0.0j
+    for j in range(n):
+        zc += nodes[j, 0] + 1j * nodes[j, 1]
+    zc /= n
+    R = 0.0
+    for j in range(n):
+        R = max(R, abs(nodes[j, 0] + 1j * nodes[j, 1] - zc))
+    a = np.zeros(order, dtype=np.complex128)
+    for j in range(n):
+        za = nodes[j, 0] + 1j * nodes[j, 1] - zc
+        zb = nodes[j + 1, 0] + 1j * nodes[j + 1, 1] - zc
+        dz = zb - za
+        f = (sigma[j] - 1j * gamma[j]) * abs(dz) / (TWO_PI * dz)
+        pa = za
+        pb = zb
+        for k in range(order):
+            a[k] += f * (pb - pa) / (k + 1)
+            pa *= za
+            pb *= zb
+    r_far = far_radius * R
+    for i in range(points.shape[0]):
+        px = points[i, 0]
+        py = points[i, 1]
+        z = px + 1j * py - zc
+        if abs(z) >= r_far:
+            inv = 1.0 / z
+            w = a[order - 1]
+            for k in range(order - 2, -1, -1):
+                w = w * inv + a[k]
+            w *= inv
+            out[i, 0] = w.real
+            out[i, 1] = -w.imag
+            continue
+        u = 0.0
+        v = 0.0
+        for j in range(n):
+            ax = nodes[j, 0]
+            ay = nodes[j, 1]
+            dx = nodes[j + 1, 0] - ax
+            dy = nodes[j + 1, 1] - ay
+            l = math.sqrt(dx * dx + dy * dy)
+            tx = dx / l
+            ty = dy / l
+            rx = px - ax
+            ry = py - ay
+            x = rx * tx + ry * ty
+            y = -rx * ty + ry * tx
+            xm = x - l
+            L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y))
+            th = math.atan2(y * l, x * xm + y * y)
+            ul = sigma[j] * L - gamma[j] * th
+            vl = sigma[j] * th + gamma[j] * L
+            u += ul * tx - vl * ty
+            v += ul * ty + vl * tx
+        out[i, 0] = u / TWO_PI
+        out[i, 1] = v / TWO_PI
+
+
+def panels_velocity_far(nodes, sigma, gamma, points, far_radius: float = FAR_RADIUS,
+                        order: int = FAR_ORDER):
+    """:func:`panels_velocity` with the body's multipole expansion for points beyond
+    ``far_radius`` times the body radius (error bound above; measured in tests and
+    `biofoil bench`). Serial; the NumPy reference is :func:`panels_velocity_np`."""
+    if _REFERENCE:
+        return panels_velocity_np(nodes, np.asarray(sigma, float), np.asarray(gamma, float),
+                                  points)
+    out = np.empty((len(points), 2))
+    if len(points):
+        _panels_velocity_far_kernel(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
+                                    np.ascontiguousarray(gamma, float),
+                                    np.ascontiguousarray(points), float(far_radius), int(order),
+                                    out)
+    return out

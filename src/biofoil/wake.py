@@ -17,7 +17,12 @@ import numpy as np
 
 from .geometry import Panels
 from .panel import Instant
-from .singularities import blob_velocity, panels_velocity, vortex_panel_velocity
+from .singularities import (
+    blob_velocity,
+    panels_velocity,
+    panels_velocity_far,
+    vortex_panel_velocity,
+)
 
 
 @dataclass
@@ -66,7 +71,9 @@ def shed_and_convect(panels: Panels, sol: Instant, wake: Wake, core: float, dt: 
     pts = np.vstack([wake.pos, mid[None, :]])
     # the wake panel induces no velocity at its own midpoint (principal value), so it acts on
     # the earlier vortices only
-    u = panels_velocity(panels.nodes, sol.sigma, np.full(panels.n, sol.gamma), pts)
+    # distant vortices see the body's multipole expansion (singularities.py, error < 1e-8
+    # of the local velocity)
+    u = panels_velocity_far(panels.nodes, sol.sigma, np.full(panels.n, sol.gamma), pts)
     if wake.m:
         u += blob_velocity(wake.pos, wake.gamma, core, pts)
         u[:-1] += vortex_panel_velocity(a, b, sol.gamma_w, wake.pos)

@@ -1,0 +1,219 @@
+"""The Basu & Hancock wake-panel iteration of one instant, compiled (issue [speed]).
+
+This is the inner double iteration of the paper's Fig. 2 (Eqs. 1-4) in one numba function:
+for a trial wake panel (length Delta, angle theta) the no-penetration condition is linear in
+the bound-vortex density gamma, sigma = sa + gamma sb, and the unsteady Kutta condition is a
+quadratic in gamma solved exactly (``panel._kutta_root``); the panel is then re-aligned with
+the relative velocity at its midpoint (Eq. 3) and re-sized to that speed times dt (Eq. 4),
+Aitken-relaxed (Irons & Tuck 1969) until the relative change is below ``tol``.
+
+Precomputation (per instant, in :func:`panel.solve_instant`): with A^-1 the inverse of the
+normal-influence matrix of the source panels,
+
+    s0 = A^-1 (V_n - F_n),   b0 = A^-1 B_n,
+
+so a pass costs one N x N product A^-1 C_n (C the unit wake panel's velocity at the control
+points), the Kutta quadratic from rows 0 and N-1 of A_t, and the N-panel + M-vortex velocity at
+the panel midpoint: no allocation and no Python inside the loop.
+
+The NumPy reference is the Python loop in :func:`panel.solve_instant` (``reference_kernels()``
+selects it); tests assert both give the same instant.
+
+Core module: numpy + numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+TWO_PI = 2.0 * math.pi
+
+# status codes of :func:`iterate`
+CONVERGED, NOT_CONVERGED, NON_FINITE, NO_KUTTA_ROOT = 0, 1, 2, 3
+
+
+@njit(cache=True, error_model="numpy")
+def _wrap(a):
+    """a wrapped into [-pi, pi) (numpy.remainder semantics)."""
+    return a + math.pi - TWO_PI * math.floor((a + math.pi) / TWO_PI) - math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def clamp_to_exterior(theta, bisector, half_sector, side):
+    """panel._clamp_to_exterior; ``side`` NaN means no side."""
+    d = _wrap(theta - bisector)
+    if abs(d) <= half_sector:
+        return theta
+    if not math.isnan(side):
+        ds = _wrap(side - bisector)
+        if ds != 0.0:
+            d = ds
+    return bisector + math.copysign(half_sector, d)
+
+
+@njit(cache=True, error_model="numpy")
+def kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt):
+    """panel._kutta_root; returns (gamma, ok)."""
+    a2 = qb0 * qb0 - qbN * qbN
+    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + 2.0 * P / dt
+    a0 = qa0 * qa0 - qaN * qaN - 2.0 * gamma_prev / dt
+    disc = a1 * a1 - 4.0 * a2 * a0
+    if disc < 0.0:
+        return 0.0, False
+    qq = -0.5 * (a1 + math.copysign(math.sqrt(disc), a1))
+    if qq == 0.0:
+        return 0.0, True
+    g_prev = gamma_prev / P
+    r1 = a0 / qq
+    if a2 != 0.0:
+        r2 = qq / a2
+        if abs(r2 - g_prev) < abs(r1 - g_prev):
+            return r2, True
+    return r1, True
+
+
+@njit(cache=True, error_model="numpy")
+def kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0, b0, Ft, Vt, gamma_prev,
+               P, dt, Cn, Ct, c, sigma):
+    """Eqs. 1-2 for the wake panel (Delta, theta): fills Cn, Ct (velocity of the unit-density
+    wake panel at the control points, normal / tangential), c = A^-1 Cn and sigma; returns
+    (gamma, gamma_w, ok)."""
+    n = mid.shape[0]
+    ex = math.cos(theta_w)
+    ey = math.sin(theta_w)
+    for i in range(n):
+        rx = mid[i, 0] - te[0]
+        ry = mid[i, 1] - te[1]
+        x = rx * ex + ry * ey
+        y = -rx * ey + ry * ex
+        xm = x - delta
+        L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y)) / TWO_PI
+        th = math.atan2(y * delta, x * xm + y * y) / TWO_PI
+        # unit vortex panel: u_l = -Theta / 2pi, v_l = L / 2pi (singularities.py)
+        ux = -th * ex - L * ey
+        uy = -th * ey + L * ex
+        Cn[i] = ux * nrm[i, 0] + uy * nrm[i, 1]
+        Ct[i] = ux * tan[i, 0] + uy * tan[i, 1]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Ainv[i, j] * Cn[j]
+        c[i] = acc
+    ga = gamma_prev / delta
+    gb = P / delta
+    # sa = s0 - ga c, sb = -b0 + gb c; q = At s + ...
+    qa0 = Ft[0] - Vt[0] + ga * Ct[0]
+    qaN = Ft[n - 1] - Vt[n - 1] + ga * Ct[n - 1]
+    qb0 = Bt[0] - gb * Ct[0]
+    qbN = Bt[n - 1] - gb * Ct[n - 1]
+    for j in range(n):
+        sa = s0[j] - ga * c[j]
+        sb = -b0[j] + gb * c[j]
+        qa0 += At[0, j] * sa
+        qaN += At[n - 1, j] * sa
+        qb0 += At[0, j] * sb
+        qbN += At[n - 1, j] * sb
+    gamma, ok = kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt)
+    for j in range(n):
+        sigma[j] = s0[j] - ga * c[j] + gamma * (-b0[j] + gb * c[j])
+    return gamma, (gamma_prev - gamma * P) / delta, ok
+
+
+@njit(cache=True, error_model="numpy")
+def _velocity_at(px, py, nodes, sigma, gamma, sx, sy, sg, core2):
+    """Velocity at (px, py) of the source panels, the uniform bound vortex and the blobs."""
+    n = nodes.shape[0] - 1
+    u = 0.0
+    v = 0.0
+    for j in range(n):
+        ax = nodes[j, 0]
+        ay = nodes[j, 1]
+        dx = nodes[j + 1, 0] - ax
+        dy = nodes[j + 1, 1] - ay
+        l = math.sqrt(dx * dx + dy * dy)
+        tx = dx / l
+        ty = dy / l
+        rx = px - ax
+        ry = py - ay
+        x = rx * tx + ry * ty
+        y = -rx * ty + ry * tx
+        xm = x - l
+        L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y))
+        th = math.atan2(y * l, x * xm + y * y)
+        ul = sigma[j] * L - gamma * th
+        vl = sigma[j] * th + gamma * L
+        u += ul * tx - vl * ty
+        v += ul * ty + vl * tx
+    u /= TWO_PI
+    v /= TWO_PI
+    bu = 0.0
+    bv = 0.0
+    for j in range(sx.shape[0]):
+        dx = px - sx[j]
+        dy = py - sy[j]
+        w = sg[j] / (dx * dx + dy * dy + core2)
+        bu -= w * dy
+        bv += w * dx
+    return u + bu / TWO_PI, v + bv / TWO_PI
+
+
+@njit(cache=True, error_model="numpy")
+def iterate(delta, theta_w, dref, bis, half_ext, te, v_te, nodes, mid, nrm, tan, Ainv, At, Bt,
+            s0, b0, Ft, Vt, sx, sy, sg, core2, gamma_prev, P, dt, tol, max_iter,
+            Cn, Ct, c, sigma):
+    """The wake-panel fixed-point iteration (the loop of panel.solve_instant). Fills Cn, Ct, c,
+    sigma for the last pass; returns (status, iterations, delta, theta_w, gamma, gamma_w,
+    last relative change)."""
+    res_w = math.inf
+    relax = 1.0
+    r0_old = 0.0
+    r1_old = 0.0
+    have_old = False
+    gamma = 0.0
+    gamma_w = 0.0
+    it = 0
+    for it in range(1, max_iter + 1):
+        gamma, gamma_w, ok = kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0,
+                                        b0, Ft, Vt, gamma_prev, P, dt, Cn, Ct, c, sigma)
+        if not ok:
+            return NO_KUTTA_ROOT, it, delta, theta_w, gamma, gamma_w, res_w
+        ex = math.cos(theta_w)
+        ey = math.sin(theta_w)
+        qx, qy = _velocity_at(te[0] + 0.5 * delta * ex, te[1] + 0.5 * delta * ey, nodes,
+                              sigma, gamma, sx, sy, sg, core2)
+        wx = qx - v_te[0]
+        wy = qy - v_te[1]
+        d_new = math.hypot(wx, wy) * dt
+        th_raw = math.atan2(wy, wx)
+        th_new = clamp_to_exterior(th_raw, bis, half_ext, theta_w)
+        clamped = th_new != th_raw
+        r0 = (d_new - delta) / dref
+        r1 = _wrap(th_new - theta_w)
+        res_w = max(abs(r0), abs(r1))
+        if not (math.isfinite(r0) and math.isfinite(r1)):
+            return NON_FINITE, it, delta, theta_w, gamma, gamma_w, res_w
+        if res_w <= tol and not clamped:
+            return CONVERGED, it, delta, theta_w, gamma, gamma_w, res_w
+        if have_old:
+            d0 = r0 - r0_old
+            d1 = r1 - r1_old
+            den = d0 * d0 + d1 * d1
+            if den > 0.0:
+                relax = min(max(-relax * (r0_old * d0 + r1_old * d1) / den, 0.05), 1.0)
+        r0_old = r0
+        r1_old = r1
+        have_old = True
+        delta = max(delta + relax * r0 * dref, 1e-3 * dref)
+        if clamped:
+            theta_w = th_new
+        else:
+            theta_w = clamp_to_exterior(theta_w + relax * r1, bis, half_ext, math.nan)
+    return NOT_CONVERGED, it, delta, theta_w, gamma, gamma_w, res_w
+
+
+def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Output arrays (Cn, Ct, c, sigma) for :func:`iterate` / :func:`kutta_pass`."""
+    return np.empty(n), np.empty(n), np.empty(n), np.empty(n)
