@@ -70,8 +70,16 @@ class VertebraBody:
 
     def stations(self) -> np.ndarray:
         """Arc-length fractions of the surface nodes on each side (cosine spacing, LE..TE)."""
+        return self._stations.copy()
+
+    @cached_property
+    def _stations(self) -> np.ndarray:
         nh = self.n_panels // 2
         return 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, nh + 1)))
+
+    @cached_property
+    def _half_thickness(self) -> np.ndarray:
+        return self.chord * naca4_thickness(self._stations, self.thickness)
 
     @cached_property
     def _spline_operators(self) -> tuple[np.ndarray, np.ndarray]:
@@ -79,19 +87,18 @@ class VertebraBody:
         coordinates: (value, derivative) matrices from the joints to the skin stations."""
         s_j = np.linspace(0.0, 1.0, self.n_vertebrae + 1)
         sp = CubicSpline(s_j, np.eye(len(s_j)))
-        s = self.stations()
+        s = self._stations
         return sp(s), sp(s, 1)
 
     def contour(self, theta_te: float) -> np.ndarray:
         """Closed clockwise contour (n_panels + 1, 2) [m] for a TE deflection [rad]."""
         joints = self.skeleton(theta_te)
         val, der = self._spline_operators
-        s = self.stations()
         cx, cy = val @ joints[:, 0], val @ joints[:, 1]
         dx, dy = der @ joints[:, 0], der @ joints[:, 1]
         nrm = np.hypot(dx, dy)
         nx, ny = -dy / nrm, dx / nrm
-        yt = self.chord * naca4_thickness(s, self.thickness)
+        yt = self._half_thickness
         xu, yu = cx + yt * nx, cy + yt * ny
         xl, yl = cx - yt * nx, cy - yt * ny
         xs = np.concatenate([xl[::-1], xu[1:]])
