@@ -208,3 +208,19 @@ def test_low_mass_stable_coupling_converges_explicit_diverges():
     assert np.hypot(*(ends[1] - ends[0])) / np.hypot(*ends[0]) < 0.01
     with pytest.raises(SimulationDiverged):
         _free(EXAMPLE, t_end=1.75, vehicle={**low, "coupling": "explicit"})
+
+
+def test_compiled_step_matches_numpy_reference():
+    """The compiled instant (wake-panel iteration, body matrices, body multipole on the wake)
+    against the NumPy reference path on a deforming free-swimming run: same trajectory to the
+    iteration tolerance."""
+    from biofoil.singularities import reference_kernels
+
+    sched = {"times": [0.02, 0.1], "theta_te_deg": [0.0, 15.0]}
+    a = _free(sched, t_end=0.15).arrays()
+    with reference_kernels():
+        b = _free(sched, t_end=0.15).arrays()
+    for k in ("x", "y", "theta"):
+        assert np.abs(a[k] - b[k]).max() < 1e-9 * C
+    for k in ("fx", "fy", "moment"):
+        assert np.abs(a[k] - b[k]).max() <= 1e-6 * np.abs(b[k]).max()

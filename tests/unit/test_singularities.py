@@ -97,3 +97,71 @@ def test_numba_panels_match_numpy(n, p, seed):
     a = sg.panels_velocity(nodes, sigma, gamma, pts)
     b = sg.panels_velocity_np(nodes, sigma, gamma, pts)
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(1, 40), st.integers(0, 2**31 - 1))
+def test_numba_vortex_panel_matches_numpy(p, seed):
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=2), rng.normal(size=2)
+    pts = rng.normal(size=(p, 2)) * 2
+    g = float(rng.normal())
+    ref = sg.vortex_panel_velocity_np(a, b, g, pts)
+    np.testing.assert_allclose(sg.vortex_panel_velocity(a, b, g, pts), ref, rtol=1e-12,
+                               atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("n", [8, 40, 120])
+def test_compiled_self_matrices_match_numpy(n):
+    from biofoil.geometry import Panels, naca4
+    from biofoil.panel import _self_influence
+
+    pan = Panels.from_nodes(naca4("0012", n, 0.612))
+    An, At, Bn, Bt, S, TH = sg.self_matrices(pan.nodes, pan.mid, pan.normal, pan.tangent)
+    ref = _self_influence(pan)
+    for got, want in zip((An, At, Bn, Bt), ref, strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(S, sg.source_potential(pan.nodes, pan.mid), rtol=1e-12,
+                               atol=1e-14)
+    x, y, ln, _ = sg.local_coords(pan.nodes, pan.mid)
+    th = np.arctan2(y * ln, x * (x - ln) + y * y) / (2 * np.pi)
+    np.fill_diagonal(th, 0.0)
+    np.testing.assert_allclose(TH, th, rtol=1e-12, atol=1e-15)
+    X = sg.dense_solve(An, np.eye(n))
+    np.testing.assert_allclose(X @ An, np.eye(n), atol=1e-12)
+
+
+def test_dense_solve_pivots_and_rejects_singular():
+    A = np.array([[0.0, 1.0], [2.0, 0.0]])
+    np.testing.assert_allclose(sg.dense_solve(A, np.eye(2)), np.linalg.inv(A), atol=1e-15)
+    with pytest.raises(ZeroDivisionError):
+        sg.dense_solve(np.zeros((2, 2)), np.eye(2))
+
+
+@pytest.mark.parametrize("ratio", [1.5, 2.0, 4.0])
+def test_body_multipole_within_its_error_bound(ratio):
+    """Far-field velocity of the panels against direct summation on circles r = ratio R, and
+    the truncation bound sum |q| l / 2pi (R / r)^p / (r - R) (singularities.py)."""
+    from biofoil.geometry import naca4
+
+    nodes = naca4("0012", 40, 0.612)
+    rng = np.random.default_rng(1)
+    sigma, gamma = rng.normal(size=40), np.full(40, 0.7)
+    zc = nodes[:-1].mean(axis=0)
+    R = np.hypot(*(nodes[:-1] - zc).T).max()
+    ang = np.linspace(0.0, 2 * np.pi, 97)
+    pts = zc + ratio * R * 1.0001 * np.column_stack([np.cos(ang), np.sin(ang)])
+    got = sg.panels_velocity_far(nodes, sigma, gamma, pts)
+    ref = sg.panels_velocity_np(nodes, sigma, gamma, pts)
+    err = np.hypot(*(got - ref).T)
+    length = np.hypot(*np.diff(nodes, axis=0).T)
+    mono = np.sum(np.abs(sigma - 1j * gamma) * length) / (2 * np.pi)
+    r = ratio * R * 1.0001
+    bound = mono * (R / r) ** sg.FAR_ORDER / (r - R) + 1e-14 * np.abs(ref).max()
+    assert err.max() <= bound
+    assert err.max() <= 1e-8 * np.abs(ref).max()
+    # nearer points are summed directly: exact agreement
+    near = zc + 0.9 * sg.FAR_RADIUS * R * np.column_stack([np.cos(ang), np.sin(ang)])
+    np.testing.assert_allclose(sg.panels_velocity_far(nodes, sigma, gamma, near),
+                               sg.panels_velocity_np(nodes, sigma, gamma, near), rtol=1e-12,
+                               atol=1e-13)
