@@ -133,6 +133,46 @@ def reference_run(n_steps, approximate: bool = False):
     return wall, np.array([a["x"][-1], a["y"][-1], a["theta"][-1]]), len(rec.final_wake)
 
 
+def deforming_step(repeats):
+    """Time of one step at M = 0 while the body deforms (body matrices rebuilt every step),
+    numba and NumPy reference side by side [ms]."""
+    from .kinematics import Pose
+    from .singularities import reference_kernels
+
+    flow, vb = _vehicle_flow()
+    pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
+    angles = iter(np.radians(np.linspace(0.0, 20.0, 100_000)))
+
+    def one():
+        th = next(angles)
+        flow.set_shape(vb.contour(th))
+        flow.wake = _synthetic_wake(0)
+        flow._phi_hist = []
+        flow.solve(0.0025, pose, vb.contour_rate(th, 1.0))
+        flow.advance()
+
+    one()
+    t_nb = _timeit(one, repeats, 5)
+    with reference_kernels():
+        t_np = _timeit(one, max(1, repeats - 1), 3)
+    return {"numba_ms": 1e3 * t_nb, "numpy_ms": 1e3 * t_np, "speedup": t_np / t_nb}
+
+
+def multipole_error():
+    """Largest error of the body multipole (panels on distant vortices) over a synthetic
+    20-chord wake, relative to the largest panel-induced velocity there."""
+    from .singularities import panels_velocity_far, panels_velocity_np
+
+    flow, _ = _vehicle_flow()
+    pan = flow.body_panels
+    rng = np.random.default_rng(0)
+    sigma, gamma = rng.normal(size=pan.n), np.full(pan.n, 0.5)
+    pts = _synthetic_wake(5000).pos
+    ref = panels_velocity_np(pan.nodes, sigma, gamma, pts)
+    err = np.abs(panels_velocity_far(pan.nodes, sigma, gamma, pts) - ref).max()
+    return {"points": len(pts), "max_error_relative": float(err / np.abs(ref).max())}
+
+
 def training_cases(n):
     """Wall time of ``n`` paper training cases (700 steps each), serial."""
     from .config import parse_case
@@ -175,7 +215,16 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     note("training cases")
     n_tc = 2 if quick else 8
     wt = training_cases(n_tc)
-    out["training_cases"] = {"n": n_tc, "wall_s": wt, "per_case_s": wt / n_tc}
+    from .singularities import reference_kernels
+
+    with reference_kernels():
+        wt_np = training_cases(1)
+    out["training_cases"] = {"n": n_tc, "wall_s": wt, "per_case_s": wt / n_tc,
+                             "numpy_reference_per_case_s": wt_np,
+                             "speedup": wt_np / (wt / n_tc)}
+    note("deforming step, multipole error")
+    out["deforming_step"] = deforming_step(reps)
+    out["multipole"] = multipole_error()
     k5 = next((r for r in out["wake_kernel"] if r["M"] == 5000), None)
     out["vs_targets"] = {
         "wake_kernel_pairs_per_s_M5000": k5["numba_pairs_per_s"] if k5 else None,
@@ -186,6 +235,7 @@ def run_bench(quick: bool = False, progress=None) -> dict:
         * (5000 / n_ref) if quick else out["reference_run"]["wall_s_approximate"],
         "training_case_s": out["training_cases"]["per_case_s"],
         "non_wake_step_us_40_panels": 1e3 * out["step_time"][0]["numba_ms"],
+        "non_wake_deforming_step_us_40_panels": 1e3 * out["deforming_step"]["numba_ms"],
     }
     if quick:
         out["vs_targets"]["note"] = ("quick: the reference-run figure is scaled linearly from "

@@ -240,6 +240,12 @@ def _worker_init(ignore_sigint: bool = True):
     import numba
 
     numba.set_num_threads(1)
+    try:  # and single-threaded BLAS: its idle threads spin against the other workers
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:  # pragma: no cover (a dependency of scikit-learn)
+        pass
     if ignore_sigint:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 

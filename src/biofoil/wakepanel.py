@@ -217,3 +217,40 @@ def iterate(delta, theta_w, dref, bis, half_ext, te, v_te, nodes, mid, nrm, tan,
 def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Output arrays (Cn, Ct, c, sigma) for :func:`iterate` / :func:`kutta_pass`."""
     return np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+
+
+@njit(cache=True, error_model="numpy")
+def wake_potential(sx, sy, sg, beta_prev, core2, ax, ay, r00, r01, r10, r11, path, path_w,
+                   beta):
+    """The free vortices' share of the potential at the centre of panel i_le
+    (panel._lifting_potential): sum_j Gamma_j beta_j / 2pi at the anchor A, with beta_j the
+    body-frame angle of z_j - A unwrapped against ``beta_prev`` (NaN: new, taken as is), plus
+    the line integral of their velocity from A to the centre (Gauss points ``path``, weights
+    ``path_w`` (G, 2) times the segment vector). Fills ``beta``; returns the sum."""
+    m = sx.shape[0]
+    acc = 0.0
+    for j in range(m):
+        dx = sx[j] - ax
+        dy = sy[j] - ay
+        raw = math.atan2(r01 * dx + r11 * dy, r00 * dx + r10 * dy)  # body-frame components
+        bp = beta_prev[j]
+        if math.isnan(bp):
+            b = raw
+        else:
+            b = bp + _wrap(raw - bp)
+        beta[j] = b
+        acc += sg[j] * b
+    acc /= TWO_PI
+    for g in range(path.shape[0]):
+        px = path[g, 0]
+        py = path[g, 1]
+        u = 0.0
+        v = 0.0
+        for j in range(m):
+            dx = px - sx[j]
+            dy = py - sy[j]
+            w = sg[j] / (dx * dx + dy * dy + core2)
+            u -= w * dy
+            v += w * dx
+        acc += (u * path_w[g, 0] + v * path_w[g, 1]) / TWO_PI
+    return acc
