@@ -11,9 +11,11 @@ sum of bound circulation and wake circulation is unchanged (zero from rest).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from .geometry import Panels
 from .panel import Instant
@@ -135,6 +137,62 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.nd
 
 def amalgamate(wake: Wake, center: np.ndarray, d_far: float, frac: float,
                parity: int = 0) -> tuple[Wake, int]:
+    """Far-wake amalgamation (compiled; :func:`amalgamate_np` is the reference and documents
+    the rule)."""
+    from . import singularities
+
+    if singularities._REFERENCE or wake.m < 2:
+        return amalgamate_np(wake, center, d_far, frac, parity)
+    pos, gam, beta, n = _amalgamate_kernel(np.ascontiguousarray(wake.pos),
+                                           np.ascontiguousarray(wake.gamma),
+                                           np.ascontiguousarray(wake.beta), float(center[0]),
+                                           float(center[1]), float(d_far), float(frac),
+                                           int(parity) % 2)
+    if n == 0:
+        return wake, 0
+    return Wake(pos, gam, beta), int(n)
+
+
+@njit(cache=True, error_model="numpy")
+def _amalgamate_kernel(p, g, beta, cx, cy, d_far, frac, parity):
+    m = g.shape[0]
+    merge = np.zeros(m, dtype=np.bool_)
+    n = 0
+    for j in range(parity, m - 1, 2):
+        r1 = math.hypot(p[j, 0] - cx, p[j, 1] - cy)
+        r2 = math.hypot(p[j + 1, 0] - cx, p[j + 1, 1] - cy)
+        sep = math.hypot(p[j + 1, 0] - p[j, 0], p[j + 1, 1] - p[j, 1])
+        if (r1 > d_far and r2 > d_far and g[j] * g[j + 1] > 0.0 and sep < frac * 0.5 * (r1 + r2)
+                and math.isfinite(beta[j]) and math.isfinite(beta[j + 1])):
+            merge[j] = True
+            n += 1
+    pos = np.empty((m - n, 2))
+    gam = np.empty(m - n)
+    bet = np.empty(m - n)
+    k = 0
+    j = 0
+    while j < m:
+        if merge[j]:
+            gs = g[j] + g[j + 1]
+            w1 = g[j] / gs
+            w2 = g[j + 1] / gs
+            pos[k, 0] = w1 * p[j, 0] + w2 * p[j + 1, 0]
+            pos[k, 1] = w1 * p[j, 1] + w2 * p[j + 1, 1]
+            gam[k] = gs
+            bet[k] = w1 * beta[j] + w2 * beta[j + 1]
+            j += 2
+        else:
+            pos[k, 0] = p[j, 0]
+            pos[k, 1] = p[j, 1]
+            gam[k] = g[j]
+            bet[k] = beta[j]
+            j += 1
+        k += 1
+    return pos, gam, bet, n
+
+
+def amalgamate_np(wake: Wake, center: np.ndarray, d_far: float, frac: float,
+                  parity: int = 0) -> tuple[Wake, int]:
     """Merge neighbouring shed vortices of the far wake (a controlled approximation, off by
     default): vortices j, j+1 (consecutive in shedding order, j of the given parity) are
     replaced by one of circulation Gamma_j + Gamma_j+1 at their circulation-weighted centroid

@@ -96,3 +96,23 @@ def test_vortex_inside_body_is_moved_out():
     np.testing.assert_array_equal(w.gamma, [1.0, -2.0, 3.0, 4.0])  # circulation kept
     w2, again = keep_out_of_body(w, pan, 0.01)
     assert again == 0  # now all outside
+
+
+def test_compiled_amalgamation_matches_numpy():
+    from biofoil.wake import Wake, amalgamate, amalgamate_np
+
+    rng = np.random.default_rng(3)
+    m = 400
+    pos = np.column_stack([np.linspace(0.1, 12.0, m), 0.3 * rng.normal(size=m)])
+    g = np.abs(rng.normal(size=m)) * np.sign(np.sin(np.arange(m) / 7.0) + 0.1)
+    beta = rng.normal(size=m)
+    beta[-3:] = np.nan
+    w = Wake(pos, g, beta)
+    for parity in (0, 1):
+        a, na = amalgamate(w, np.zeros(2), 3.0, 0.1, parity)
+        b, nb = amalgamate_np(w, np.zeros(2), 3.0, 0.1, parity)
+        assert na == nb > 0
+        np.testing.assert_allclose(a.pos, b.pos, rtol=1e-14, atol=1e-15)
+        np.testing.assert_array_equal(a.gamma, b.gamma)
+        np.testing.assert_allclose(a.beta, b.beta, rtol=1e-14, atol=1e-15)
+        assert a.gamma.sum() == pytest.approx(g.sum(), rel=1e-13)
