@@ -142,11 +142,15 @@ def body_matrices(panels: Panels) -> BodyMatrices:
     seg = c_le - anchor
     path = anchor + 0.5 * (_GL16_X[:, None] + 1.0) * seg
     path_w = 0.5 * _GL16_W[:, None] * seg[None, :]
-    us_p, uv_p = panel_influence(panels.nodes, path)
-    phi_src = (source_potential(panels.nodes, anchor[None, :])[0]
-               + np.einsum("gjk,gk->j", us_p, path_w))
-    phi_bound = float(_angle_integral(panels.nodes[:-1], panels.nodes[1:], anchor).sum() / TWO_PI
-                      + np.einsum("gjk,gk->", uv_p, path_w))
+    if reference:
+        us_p, uv_p = panel_influence(panels.nodes, path)
+        phi_src = (source_potential(panels.nodes, anchor[None, :])[0]
+                   + np.einsum("gjk,gk->j", us_p, path_w))
+        phi_bound = float(_angle_integral(panels.nodes[:-1], panels.nodes[1:], anchor).sum()
+                          / TWO_PI + np.einsum("gjk,gk->", uv_p, path_w))
+    else:
+        phi_src, phi_bound = singularities.anchor_potentials(panels.nodes, anchor, path, path_w,
+                                                             _GL_X, _GL_W)
     G = 0.5 * np.eye(n) - TH
     # unit rigid motions: dphi/dn = n_x, n_y, (r x n)_z with r from the body-frame origin
     r, nrm = panels.mid, panels.normal

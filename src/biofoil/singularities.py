@@ -475,3 +475,58 @@ def panels_velocity_far(nodes, sigma, gamma, points, far_radius: float = FAR_RAD
                                     np.ascontiguousarray(points), float(far_radius), int(order),
                                     out)
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def anchor_potentials(nodes, anchor, path, path_w, glx, glw):
+    """(phi_src (N,), phi_bound) of panel.body_matrices: the potential at the anchor A per
+    unit sigma_j (source_potential) plus the line integral of the velocity along ``path``
+    (Gauss points, weights ``path_w`` (G, 2) times the segment), and the same per unit
+    uniform gamma with the vortex potential from the body-frame angle of z - A integrated
+    along each panel (Gauss-Legendre ``glx``, ``glw`` on [-1, 1])."""
+    n = nodes.shape[0] - 1
+    phi_src = np.zeros(n)
+    phi_bound = 0.0
+    for j in range(n):
+        ax = nodes[j, 0]
+        ay = nodes[j, 1]
+        dx = nodes[j + 1, 0] - ax
+        dy = nodes[j + 1, 1] - ay
+        l = math.sqrt(dx * dx + dy * dy)
+        tx = dx / l
+        ty = dy / l
+        # source potential at the anchor
+        rx = anchor[0] - ax
+        ry = anchor[1] - ay
+        x = rx * tx + ry * ty
+        y = -rx * ty + ry * tx
+        xm = x - l
+        r1sq = x * x + y * y
+        r2sq = xm * xm + y * y
+        th = math.atan2(y * l, x * xm + y * y)
+        t1 = 0.5 * x * math.log(r1sq) if r1sq > 0.0 else 0.0
+        t2 = 0.5 * xm * math.log(r2sq) if r2sq > 0.0 else 0.0
+        acc = (t1 - t2 - l + y * th) / TWO_PI
+        # angle integral of the bound vortex along the panel
+        ang = 0.0
+        for k in range(glx.shape[0]):
+            s = 0.5 * (glx[k] + 1.0)
+            ang += glw[k] * math.atan2(ay + s * dy - anchor[1], ax + s * dx - anchor[0])
+        phi_bound += 0.5 * l * ang / TWO_PI
+        # line integral of the panel velocities from A to the centre
+        for g in range(path.shape[0]):
+            rx = path[g, 0] - ax
+            ry = path[g, 1] - ay
+            x = rx * tx + ry * ty
+            y = -rx * ty + ry * tx
+            xm = x - l
+            L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y)) / TWO_PI
+            th = math.atan2(y * l, x * xm + y * y) / TWO_PI
+            usx = L * tx - th * ty
+            usy = L * ty + th * tx
+            uvx = -th * tx - L * ty
+            uvy = -th * ty + L * tx
+            acc += usx * path_w[g, 0] + usy * path_w[g, 1]
+            phi_bound += uvx * path_w[g, 0] + uvy * path_w[g, 1]
+        phi_src[j] = acc
+    return phi_src, phi_bound

@@ -165,3 +165,17 @@ def test_body_multipole_within_its_error_bound(ratio):
     np.testing.assert_allclose(sg.panels_velocity_far(nodes, sigma, gamma, near),
                                sg.panels_velocity_np(nodes, sigma, gamma, near), rtol=1e-12,
                                atol=1e-13)
+
+
+def test_compiled_body_matrices_match_reference():
+    from biofoil.geometry import Panels, naca4
+    from biofoil.panel import body_matrices
+
+    pan = Panels.from_nodes(naca4("0012", 40, 0.612))
+    a = body_matrices(pan)
+    with sg.reference_kernels():
+        b = body_matrices(pan)
+    for name in ("An", "At", "Bn", "Bt", "S", "phi_src", "phi_rigid", "Ainv", "Ainv_Bn", "Ginv"):
+        x, y = getattr(a, name), getattr(b, name)
+        np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-13 * np.abs(y).max(), err_msg=name)
+    assert a.phi_bound == pytest.approx(b.phi_bound, rel=1e-12, abs=1e-15)
