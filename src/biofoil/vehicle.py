@@ -90,8 +90,24 @@ class VertebraBody:
         s = self._stations
         return sp(s), sp(s, 1)
 
+    @cached_property
+    def _contours(self) -> dict:
+        return {}
+
     def contour(self, theta_te: float) -> np.ndarray:
-        """Closed clockwise contour (n_panels + 1, 2) [m] for a TE deflection [rad]."""
+        """Closed clockwise contour (n_panels + 1, 2) [m] for a TE deflection [rad] (the last
+        few are memoised: a step asks for the same deflection several times)."""
+        key = float(theta_te)
+        memo = self._contours
+        hit = memo.get(key)
+        if hit is None:
+            if len(memo) >= 8:
+                memo.pop(next(iter(memo)))
+            hit = memo[key] = self._contour(key)
+            hit.setflags(write=False)
+        return hit
+
+    def _contour(self, theta_te: float) -> np.ndarray:
         joints = self.skeleton(theta_te)
         val, der = self._spline_operators
         cx, cy = val @ joints[:, 0], val @ joints[:, 1]
