@@ -417,13 +417,12 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
         if not ok:
             raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
         fallback_used = True
-    Qn = mats.An @ sigma + gamma * mats.Bn + gamma_w * Cn + Fn
-    Qt = mats.At @ sigma + gamma * mats.Bt + gamma_w * Ct + Ft
+    Qn, Qt, q = wakepanel.surface_velocity(sigma, gamma, gamma_w, mats.An, mats.At, mats.Bn,
+                                           mats.Bt, Cn, Ct, Fn, Ft, pan.normal, pan.tangent)
     q0, qN = Qt[0] - Vt[0], Qt[-1] - Vt[-1]
     res_k = abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
         q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
     res_n = float(np.abs(Qn - Vn).max()) / vscale
-    q = Qn[:, None] * pan.normal + Qt[:, None] * pan.tangent
     phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
                                    vortex_beta, core, te, delta, theta_w, gamma_w)
     return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
@@ -458,9 +457,15 @@ def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, v
     if gamma_w != 0.0:
         w_end = te + delta * np.array([np.cos(theta_w), np.sin(theta_w)])
         a_b, b_b = body.rot.T @ (te - anchor), body.rot.T @ (w_end - anchor)
-        phi_c += gamma_w * float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0]) / TWO_PI
+        if singularities._REFERENCE:
+            ang = float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0])
+        else:
+            ang = wakepanel.segment_angle_integral(a_b[0], a_b[1], b_b[0], b_b[1], _GL_X, _GL_W)
+        phi_c += gamma_w * ang / TWO_PI
         phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path) * path_w))
-    return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
+    if singularities._REFERENCE:
+        return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
+    return wakepanel.integrate_surface_potential(float(phi_c), Qt, pan.length, mats.i_le), beta
 
 
 WAKE_MARGIN = np.radians(10.0)

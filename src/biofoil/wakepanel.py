@@ -254,3 +254,51 @@ def wake_potential(sx, sy, sg, beta_prev, core2, ax, ay, r00, r01, r10, r11, pat
             v += w * dx
         acc += (u * path_w[g, 0] + v * path_w[g, 1]) / TWO_PI
     return acc
+
+
+@njit(cache=True, error_model="numpy")
+def segment_angle_integral(ax, ay, bx, by, glx, glw):
+    """Integral of atan2 of the points of the straight segment a -> b (Gauss-Legendre
+    ``glx``, ``glw`` on [-1, 1]); panel._angle_integral for one segment about the origin."""
+    dx = bx - ax
+    dy = by - ay
+    acc = 0.0
+    for k in range(glx.shape[0]):
+        s = 0.5 * (glx[k] + 1.0)
+        acc += glw[k] * math.atan2(ay + s * dy, ax + s * dx)
+    return 0.5 * math.sqrt(dx * dx + dy * dy) * acc
+
+
+@njit(cache=True, error_model="numpy")
+def surface_velocity(sigma, gamma, gamma_w, An, At, Bn, Bt, Cn, Ct, Fn, Ft, nrm, tan):
+    """Normal and tangential exterior velocity at the control points and its inertial
+    components: Qn = An sigma + gamma Bn + gamma_w Cn + Fn (likewise Qt), q = Qn n + Qt t."""
+    n = sigma.shape[0]
+    Qn = np.empty(n)
+    Qt = np.empty(n)
+    q = np.empty((n, 2))
+    for i in range(n):
+        a = gamma * Bn[i] + gamma_w * Cn[i] + Fn[i]
+        b = gamma * Bt[i] + gamma_w * Ct[i] + Ft[i]
+        for j in range(n):
+            a += An[i, j] * sigma[j]
+            b += At[i, j] * sigma[j]
+        Qn[i] = a
+        Qt[i] = b
+        q[i, 0] = a * nrm[i, 0] + b * tan[i, 0]
+        q[i, 1] = a * nrm[i, 1] + b * tan[i, 1]
+    return Qn, Qt, q
+
+
+@njit(cache=True, error_model="numpy")
+def integrate_surface_potential(phi_c, Qt, length, i0):
+    """panel._integrate_surface_potential: the potential at the panel centres from its value
+    at the centre of panel ``i0``, midpoint rule on each half panel, both ways round."""
+    n = Qt.shape[0]
+    phi = np.empty(n)
+    phi[i0] = phi_c
+    for i in range(i0 + 1, n):
+        phi[i] = phi[i - 1] + 0.5 * (Qt[i - 1] * length[i - 1] + Qt[i] * length[i])
+    for i in range(i0 - 1, -1, -1):
+        phi[i] = phi[i + 1] - 0.5 * (Qt[i + 1] * length[i + 1] + Qt[i] * length[i])
+    return phi
