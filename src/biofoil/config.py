@@ -22,6 +22,29 @@ class ConfigError(ValueError):
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False, validate_default=True)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, data):
+        # lax mode would read `dt = true` as 1.0: a boolean is only valid for boolean keys;
+        # elsewhere it is swapped for a marker that fails the key's own type check
+        if isinstance(data, dict):
+            for k, v in data.items():
+                f = cls.model_fields.get(k)
+                if isinstance(v, bool) and f is not None and f.annotation not in (bool,
+                                                                                  bool | None):
+                    data = {**data, k: _TomlBool(v)}
+        return data
+
+
+class _TomlBool:
+    """A TOML boolean given for a non-boolean key (fails validation, shown as true/false)."""
+
+    def __init__(self, v: bool):
+        self.v = v
+
+    def __repr__(self) -> str:
+        return "true" if self.v else "false"
+
 
 PosFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
@@ -299,7 +322,8 @@ def _format(exc: ValidationError, source: str) -> str:
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
     elif err["type"] == "union_tag_invalid":
-        msg = f"kind must be one of {sorted(_KINDS)}"
+        msg = (f"kind must be one of {sorted(_KINDS)} (got "
+               f"{err.get('ctx', {}).get('tag', '?')!r})")
     elif err["type"] == "union_tag_not_found":
         msg = "missing 'kind'"
     msg = msg.replace("Value error, ", "")

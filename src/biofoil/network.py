@@ -81,6 +81,9 @@ def load(path: str | Path) -> Network:
         raise ModelError(f"{path}: model file not found") from None
     except (OSError, ValueError, UnicodeDecodeError) as exc:
         raise ModelError(f"{path}: not a biofoil model file ({exc.__class__.__name__})") from None
+    if not isinstance(d, dict):
+        raise ModelError(f"{path}: not a biofoil model file (a JSON {type(d).__name__}, "
+                         "expected an object)")
     try:
         if d.get("format") != MODEL_FORMAT:
             raise ModelError(f"{path}: model format {d.get('format')!r}, this biofoil reads "
@@ -91,7 +94,9 @@ def load(path: str | Path) -> Network:
                       [np.asarray(b, float) for b in d["biases"]],
                       np.asarray(d["x_mean"], float), np.asarray(d["x_std"], float),
                       float(d["y_mean"]), float(d["y_std"]), d.get("meta", {}))
-        net.predict(np.zeros((1, len(FEATURES))))
+        if not np.all(np.isfinite(net.predict(np.zeros((1, len(FEATURES)))))) or not all(
+                np.all(np.isfinite(a)) for a in [*net.weights, *net.biases, net.x_std]):
+            raise ModelError(f"{path}: corrupt model file (non-finite weights or scaling)")
     except ModelError:
         raise
     except (KeyError, TypeError, ValueError) as exc:
@@ -115,18 +120,32 @@ def training_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
     import csv
 
     p = Path(path)
+    if not p.exists():
+        raise ModelError(f"{p}: sweep table not found (a sweep directory or its cases.csv)")
     f = p / "cases.csv" if p.is_dir() else p
     if not f.is_file():
         raise ModelError(f"{p}: no cases.csv (run `biofoil sweep` first)")
     rows = []
-    with f.open() as fh:
-        for r in csv.DictReader(fh):
-            if r.get("status") != "ok":
-                continue
-            try:
-                rows.append([float(r[k]) for k in FEATURES] + [float(r[TARGET])])
-            except (KeyError, ValueError) as exc:
-                raise ModelError(f"{f}: bad row {r.get('case_id')!r}: {exc}") from None
+    need = ["status", *FEATURES, TARGET]
+    try:
+        with f.open(newline="") as fh:
+            reader = csv.DictReader(fh)
+            missing = [k for k in need if k not in (reader.fieldnames or [])]
+            if missing:
+                raise ModelError(f"{f}: not a sweep table: no column {missing[0]!r}")
+            for r in reader:
+                if r.get("status") != "ok":
+                    continue
+                try:
+                    vals = [float(r[k]) for k in FEATURES] + [float(r[TARGET])]
+                except (KeyError, TypeError, ValueError) as exc:
+                    raise ModelError(f"{f}: bad row {r.get('case_id')!r}: {exc}") from None
+                bad = [k for k, v in zip(need[1:], vals, strict=True) if not np.isfinite(v)]
+                if bad:
+                    raise ModelError(f"{f}: row {r.get('case_id')!r}: {bad[0]} is not finite")
+                rows.append(vals)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ModelError(f"{f}: not a CSV sweep table ({exc.__class__.__name__})") from None
     if len(rows) < 10:
         raise ModelError(f"{f}: only {len(rows)} usable rows, need at least 10")
     a = np.asarray(rows)
