@@ -296,7 +296,8 @@ class WaypointEnv(gym.Env):
                 sw.step(record=False)
                 X = self._xy()
                 self._traj.append(X)
-                self._s_hint = path.project(X, self._s_hint, 4.0 * c)[0]
+                # the body moves a small fraction of a chord per solver step
+                self._s_hint = path.project(X, self._s_hint, c)[0]
                 if self._at_end(X):
                     self._completed = True
                     break
