@@ -223,4 +223,8 @@ def test_demo_quick_produces_the_page(tmp_path):
               "summary.json", "validation.json"):
         assert (out / f).stat().st_size > 100, f
         assert f in page
+    import re
+
+    refs = re.findall(r'(?:src|href)="([^"]+)"', page)  # everything the page links to exists
+    assert len(refs) >= 7 and all((out / r).is_file() for r in refs), refs
     assert json.loads((out / "summary.json").read_text())["completed"] is True
