@@ -37,12 +37,22 @@ def invoke(*argv) -> tuple[int, str, str]:
     return (exc.value.code or 0), out.getvalue(), err.getvalue()
 
 
-@pytest.mark.parametrize("cmd", COMMANDS)
+def _registered() -> list[str]:
+    import typer
+
+    return sorted(typer.main.get_command(cli.app).commands)
+
+
+@pytest.mark.parametrize("cmd", sorted(set(COMMANDS) | set(_registered())))
 def test_every_command_has_quiet_and_verbose(cmd):
+    """Every registered command (not only the issue's nine) takes both flags (refusing the
+    two together is in the error battery)."""
     code, out, _ = invoke(cmd, "--help")
     assert code == 0
     for flag in ("--quiet", "-q", "--verbose", "-v"):
         assert flag in out, (cmd, flag)
+    params = {p.name for p in __import__("typer").main.get_command(cli.app).commands[cmd].params}
+    assert {"quiet", "verbose"} <= params
 
 
 def test_warnings_and_log_records_follow_the_level(capsys):
