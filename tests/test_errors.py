@@ -377,3 +377,17 @@ def test_battery_covers_every_command():
     for kind in ("missing", "malformed", "type", "range", "unknown", "dat-", "model-",
                  "train-", "plot-", "out-under-file", "out-is", "quiet-verbose"):
         assert kind in ids, kind
+
+
+def test_navigate_divergence_exit_3_keeps_partial(tmp_path):
+    """A diverging navigation (the paper's explicit coupling blows up within a few steps)
+    exits 3 naming the step, the time and the cause, and keeps the partial trajectory."""
+    import xarray as xr
+
+    case = tmp_path / "nav.toml"
+    case.write_text(NAV + "[vehicle]\ncoupling = 'explicit'\n[navigation]\nmax_time_s = 1.0\n")
+    code, _, err = invoke("navigate", case, "-o", tmp_path / "nav")
+    assert code == 3 and "Traceback" not in err
+    assert "diverged at step" in err and "t = " in err and "trajectory.nc" in err
+    with xr.open_dataset(tmp_path / "nav" / "trajectory.nc", engine="h5netcdf") as ds:
+        assert ds.attrs["status"] == "diverged" and ds.sizes["time"] >= 1
