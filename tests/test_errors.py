@@ -290,6 +290,7 @@ BATTERY = [
     ("train-out-under-file", "train {d}/table_few.csv -o {d}/blocker/m.json", "blocker"),
     ("train-out-is-dir", "train {d}/table_few.csv -o {d}/existing_dir", "existing_dir"),
     ("train-seed-text", "train {d}/table_few.csv -o {d}/m.json --seed abc", "--seed"),
+    ("train-seed-value", "train {d}/table_few.csv -o {d}/m.json --seed abc", "'abc'"),
     ("train-quiet-verbose", "train {d}/table_few.csv -o {d}/m.json -q -v",
      "--quiet and --verbose"),
     # --- errormap

@@ -785,7 +785,13 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(exc.exit_code)
     except ce.ClickException as exc:
         cmd = exc.ctx.command_path if getattr(exc, "ctx", None) is not None else "biofoil"
-        typer.echo(f"error: {_one_line(exc.format_message())} (see `{cmd} --help`)", err=True)
+        msg = _one_line(exc.format_message())
+        try:  # typer's option coercion hides the rejected value in the pydantic cause
+            got = exc.__cause__.errors()[0]["input"]
+            msg += f" (got {got!r})"
+        except (AttributeError, IndexError, KeyError, TypeError):
+            pass
+        typer.echo(f"error: {msg} (see `{cmd} --help`)", err=True)
         sys.exit(exc.exit_code)
     except typer.Abort:
         typer.echo("aborted", err=True)
