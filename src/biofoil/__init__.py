@@ -10,6 +10,9 @@ docs/conventions.md):
     navigate(case, path, controller, sampling_s, lookahead_s, max_time_s) -> NavResult
     Path2D(points)             -> the waypoint path (cubic spline by arc length)
     PaperController(net, lookahead_s, chord), load_model(path), shipped_model()
+    make_controller(name)      -> "paper-nn" | "los-pid" | "mpc" | "module:Class"
+                                  (Controller protocol: reset(), act(obs) -> theta_TE [rad];
+                                  observation(...) builds obs; docs/controllers.md)
     run_sweep(cases, spec, out_dir), paper_cases(), random_cases(n, seed), SweepSpec
     train(table)               -> (Network, report)
     run_validation(names)      -> validation results with measured deviations
@@ -31,6 +34,9 @@ _API = {
     "SweepSpec": ("sweep", "SweepSpec"), "CaseSpec": ("sweep", "CaseSpec"),
     "run_validation": ("validation.cases", "run_validation"),
     "WaypointEnv": ("envs", "WaypointEnv"),
+    "make_controller": ("controllers", "make_controller"),
+    "Controller": ("controllers", "Controller"),
+    "observation": ("navigation", "observation"),
 }
 __all__ = ["__version__", *_API]
 

@@ -549,34 +549,48 @@ def _with_sweep_progress(fn, quiet: bool, out: _Out | None = None, label: str = 
 def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (TOML)"),
              output: Path = typer.Option(..., "-o", "--output", help="Output directory"),
              model: Path | None = typer.Option(None, "--model",
-                                               help="Network file (default: shipped)"),
+                                               help="The controller's model file (paper-nn: "
+                                                    "network, mpc: forward model; default: "
+                                                    "shipped)"),
+             controller: str | None = typer.Option(
+                 None, "--controller", help="paper-nn | los-pid | mpc | module:Class "
+                                            "(default: the case's navigation.controller)"),
              json_out: bool = typer.Option(False, "--json", help="Print summary.json"),
              quiet: bool = _QUIET, verbose: bool = _VERBOSE):
-    """Navigate the vehicle through the waypoints with the network controller."""
+    """Navigate the vehicle through the waypoints with a controller (default: the paper's
+    network)."""
     import warnings
 
     out = _setup(quiet, verbose)
     from .config import ConfigError, NavCase, load_case
-    from .navigation import PaperController, Path2D, PathError
-    from .network import ModelError, load, load_shipped
+    from .controllers import ControllerContext, check_name, make_controller
+    from .navigation import ControllerError, Path2D, PathError
 
     try:
         case = load_case(case_file)
         if not isinstance(case, NavCase):
             raise ConfigError(f"{case_file}: waypoints: a navigation case needs [waypoints]")
+        if controller is not None:
+            case.navigation.controller = check_name(controller, "--controller")
         path = Path2D(case.waypoints.points)
         mpath = model or (Path(case.navigation.model) if case.navigation.model else None)
         if mpath is not None and not mpath.is_absolute() and model is None:
             mpath = case_file.parent / mpath
-        net = load(mpath) if mpath is not None else load_shipped()
-    except (ConfigError, PathError, ModelError) as exc:
+        ctrl = make_controller(case.navigation.controller,
+                               ControllerContext.from_case(case, str(mpath) if mpath else None),
+                               case.navigation.controller_options,
+                               "--controller" if controller is not None
+                               else f"{case_file}: navigation.controller")
+    except (ConfigError, PathError) as exc:
         _fail(str(exc))
     _check_writable(output, directory=True)
     nav = case.navigation
+    meta = getattr(getattr(ctrl, "net", None), "meta", None) or getattr(
+        getattr(ctrl, "model", None), "meta", None) or {}
     out.detail(f"{case_file}: {len(case.waypoints.points)} waypoints, path "
-               f"{path.length / case.body.chord:.2f} c long; model "
-               f"{mpath or 'shipped'} ({json.dumps(net.meta.get('hidden'))} hidden, training "
-               f"data sha256 {str(net.meta.get('training_data_sha256', '?'))[:12]})")
+               f"{path.length / case.body.chord:.2f} c long; controller {nav.controller}, model "
+               f"{mpath or 'shipped'} ({json.dumps(meta.get('hidden'))} hidden, training "
+               f"data sha256 {str(meta.get('training_data_sha256', '?'))[:12]})")
     out.config(case.model_dump(mode="json"))
     from .io import record_dataset, write_atomic_netcdf
     from .navigation import navigate as run_nav
@@ -584,7 +598,6 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
     from .simulation import SimulationDiverged
 
     case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
-    ctrl = PaperController(net, nav.lookahead_s, case.body.chord)
     status, message = "completed", ""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -598,6 +611,8 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
             write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
                                                "diverged", str(exc)), output / "trajectory.nc")
             _fail(f"{exc} (partial trajectory written to {output / 'trajectory.nc'})", 3)
+        except ControllerError as exc:
+            _fail(str(exc))
     for w in caught:
         out.warn(w.message)
     for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
@@ -610,7 +625,7 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
                         output / "trajectory.nc")
     navigation_plots(res, case, output, title=case_file.stem)
     _write_text_atomic(output / "summary.json", json.dumps(summ, indent=1))
-    out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} network calls")
+    out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} controller calls")
     out.wrote(output)
     if json_out:
         typer.echo(json.dumps(summ))
@@ -656,6 +671,82 @@ def train(table: Path = typer.Argument(..., help="Sweep directory (or its cases.
                    f"sse fraction {rep['all_data']['sse_fraction']:.2e}; wrote {output}")
 
 
+@app.command("train-forward")
+def train_forward(sources: list[Path] = typer.Argument(  # noqa: B008 (typer needs it)
+                      ..., help="Sweep directories, or one forward-model table (CSV)"),
+                  output: Path = typer.Option(..., "-o", "--output",
+                                              help="Forward-model file (JSON)"),
+                  table_out: Path | None = typer.Option(
+                      None, "--table", help="Where the table built from sweep directories "
+                                            "goes (default: OUTPUT with .csv)"),
+                  seed: int = typer.Option(0, "--seed"),
+                  json_out: bool = typer.Option(False, "--json", help="Print the report"),
+                  quiet: bool = _QUIET, verbose: bool = _VERBOSE):
+    """Train the MPC's forward model (displacement and heading change over Delta_T2 for a
+    candidate command) on sweep data."""
+    import math
+
+    out = _setup(quiet, verbose)
+    from . import forward
+    from .network import ModelError
+
+    _check_writable(output)
+    try:
+        if len(sources) == 1 and sources[0].is_file():
+            table = sources[0]
+        else:
+            for d in sources:
+                if not (d / "sweep.json").is_file():
+                    raise ModelError(f"{d}: not a sweep directory (no sweep.json)")
+            table = table_out or output.with_suffix(".csv")
+            _check_writable(table)
+            n = forward.build_table(sources, table)
+            out.detail(f"built {table}: {n} steps from {len(sources)} sweep(s)")
+        model, rep = forward.train(table, seed=seed)
+    except ModelError as exc:
+        _fail(str(exc))
+    for t in rep["trials"]:
+        out.detail(f"hidden {t['hidden']}: held-out mean unexplained variance "
+                   f"{t['score']:.2e}")
+    model.save(output)
+    out.wrote(output)
+    if json_out:
+        typer.echo(json.dumps(rep, indent=1))
+    else:
+        h, ch = rep["chosen_held_out"], rep["chained_held_out"]
+        out.info(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
+                 f"rms dy_bar {h['dy_bar']['rms']:.4f}, dtheta "
+                 f"{math.degrees(h['dtheta']['rms']):.3f} deg; 4-step chain position rms "
+                 f"{ch.get('position_rms_c', float('nan')):.4f} c; wrote {output}")
+
+
+@app.command()
+def tune(controller: str = typer.Argument(..., help="los-pid | mpc"),
+         output: Path = typer.Option(..., "-o", "--output", help="Gains file (JSON)"),
+         rounds: int = typer.Option(2, "--rounds", help="Rounds of the coordinate search"),
+         workers: int = typer.Option(1, "--workers", help="Paths flown in parallel"),
+         quiet: bool = _QUIET, verbose: bool = _VERBOSE):
+    """Tune a controller's gains on training paths that exclude the error-map arcs (a
+    coordinate search; writes the gains file that biofoil ships as data/<name>.json)."""
+    out = _setup(quiet, verbose)
+    from . import tuning
+    from .controllers import load_gains
+
+    if controller not in tuning.PARAMS:
+        _fail(f"controller: can tune {', '.join(tuning.PARAMS)} (got {controller!r})")
+    if rounds < 0 or workers < 1:
+        _fail(f"--rounds must be >= 0 and --workers >= 1 (got {rounds}, {workers})")
+    _check_writable(output)
+    start = load_gains(controller, defaults_only=True)
+    out.detail(f"start {start}; training paths "
+               f"{[tp.name for tp in tuning.TRAINING_PATHS]}")
+    doc = tuning.tune(controller, start, output, rounds, workers,
+                      progress=lambda n, g, sc: out.info(f"evaluation {n}: score {sc:.5f} c "
+                                                         f"for {g}"))
+    out.wrote(output)
+    out.info(f"best score {doc['score']:.5f} c with {doc['gains']}; wrote {output}")
+
+
 def _floats(text: str, name: str) -> list[float]:
     import math
 
@@ -673,8 +764,16 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
              radii: str = typer.Option("2,4,8,16,32", "--radii", help="R/c values"),
              speeds: str = typer.Option("1.2,1.7,2.2", "--speeds", help="V/c values [1/s]"),
              length_c: float = typer.Option(20.0, "--length-c", help="Arc length / c"),
-             controllers: str = typer.Option("paper-nn", "--controllers"),
-             model: Path | None = typer.Option(None, "--model"),
+             controllers: str = typer.Option(
+                 "paper-nn", "--controllers",
+                 help="Comma-separated: paper-nn, los-pid, mpc, module:Class"),
+             paper_cases: bool | None = typer.Option(
+                 None, "--paper-cases/--no-paper-cases",
+                 help="Also fly the paper's three sample cases (default: when comparing "
+                      "several controllers)"),
+             model: Path | None = typer.Option(None, "--model", help="paper-nn network file"),
+             forward_model: Path | None = typer.Option(None, "--forward-model",
+                                                       help="mpc forward-model file"),
              workers: int | None = typer.Option(None, "--workers"),
              scheduler: str | None = typer.Option(None, "--scheduler"),
              dt: float = typer.Option(0.0025, "--dt"),
@@ -686,10 +785,20 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
     from . import errormap as em
 
     rs, vs = _floats(radii, "--radii"), _floats(speeds, "--speeds")
-    ctrls = [c for c in controllers.split(",") if c]
-    for c in ctrls:
-        if c != "paper-nn":
-            _fail(f"--controllers: unknown controller {c!r} (available: paper-nn)")
+    from .config import ConfigError
+    from .controllers import ControllerContext, make_controller
+
+    ctrls = list(dict.fromkeys(c.strip() for c in controllers.split(",") if c.strip()))
+    if not ctrls:
+        _fail(f"--controllers: no controller named (got {controllers!r})")
+    for c in ctrls:  # build each once here so that bad names and model files fail now
+        try:
+            m = model if c == "paper-nn" else forward_model if c == "mpc" else None
+            make_controller(c, ControllerContext(model=str(m) if m else None),
+                            key="--controllers")
+        except ConfigError as exc:
+            _fail(str(exc))
+    with_cases = len(ctrls) > 1 if paper_cases is None else paper_cases
     for name, v in (("--length-c", length_c), ("--dt", dt)):
         if not (v > 0 and math.isfinite(v)):
             _fail(f"{name}: must be a finite number > 0 (got {v})")
@@ -702,27 +811,41 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
             load(model)
         except ModelError as exc:
             _fail(str(exc))
+    if forward_model is not None:
+        from .forward import load as load_forward
+        from .network import ModelError
+
+        try:
+            load_forward(forward_model)
+        except ModelError as exc:
+            _fail(str(exc))
     _check_writable(output, directory=True)
     runs = [em.ArcRun(r, v, c, length_c=length_c, dt=dt) for c in ctrls for r in rs for v in vs]
+    if with_cases:
+        runs += [em.CaseRun(name, c, dt=dt) for c in ctrls for name in em.PAPER_CASES]
     where = (f"Dask at {scheduler}" if scheduler else "this process" if workers == 0
              else "local worker processes")
-    out.detail(f"{len(runs)} arcs: controllers {ctrls}, R/c {rs}, V/c {vs}, length "
-               f"{length_c:g} c, dt {dt:g} s; model {model or 'shipped'}; on {where}")
+    out.detail(f"{len(runs)} runs: controllers {ctrls}, R/c {rs}, V/c {vs}, length "
+               f"{length_c:g} c, dt {dt:g} s, paper cases {with_cases}; model "
+               f"{model or 'shipped'}, forward model {forward_model or 'shipped'}; on {where}")
     rows = _with_sweep_progress(
         lambda cb: em.run_errormap(runs, output, workers, scheduler,
-                                   str(model) if model else None, cb), quiet, out, "errormap arcs")
+                                   str(model) if model else None, cb,
+                                   str(forward_model) if forward_model else None),
+        quiet, out, "errormap runs")
     from .plotting import errormap_plots
 
-    errormap_plots(rows, output)
+    errormap_plots([r for r in rows if "case" not in r], output)
+    if len(ctrls) > 1:
+        em.write_comparison(rows, output)
     for r in rows:
-        out.info(f"{r['controller']} R/c={r['radius_c']:g} V/c={r['speed_c']:g}: rms "
-                 f"{r['rms_error_c']:.4f} c, max {r['max_error_c']:.4f} c, "
-                 f"completed {r['completed']}")
+        where = (r["case"] if "case" in r else f"R/c={r['radius_c']:g} V/c={r['speed_c']:g}")
+        out.info(f"{r['controller']} {where}: rms {r['rms_error_c']:.4f} c, max "
+                 f"{r['max_error_c']:.4f} c, completed {r['completed']}")
         if r.get("status") != "ok":
-            out.detail(f"{r['controller']} R/c={r['radius_c']:g} V/c={r['speed_c']:g}: "
-                       f"{r.get('status')}: {r.get('error', '')}")
+            out.detail(f"{r['controller']} {where}: {r.get('status')}: {r.get('error', '')}")
     out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
-    out.info(f"wrote {output / 'errormap.csv'}")
+    out.info(f"wrote {output / ('comparison.md' if len(ctrls) > 1 else 'errormap.csv')}")
 
 
 @app.command()

@@ -303,9 +303,19 @@ class Waypoints(_Strict):
 class Navigation(_Strict):
     sampling_s: PosFloat = 0.25       # Delta_T between network calls
     lookahead_s: PosFloat = 1.0       # Delta_T of the look-ahead (the training Delta_T1)
-    controller: Literal["paper-nn"] = "paper-nn"
+    controller: str = "paper-nn"      # "paper-nn" | "los-pid" | "mpc" | "module:Class"
+    controller_options: dict[str, float] = Field(default_factory=dict)  # e.g. {kp = 1.2}
     max_time_s: PosFloat = 60.0
-    model: str | None = None          # model file; default: the shipped network
+    model: str | None = None          # the controller's model file; default: the shipped one
+
+    @field_validator("controller")
+    @classmethod
+    def _controller(cls, v: str) -> str:
+        if v in ("paper-nn", "los-pid", "mpc") or re.fullmatch(
+                r"[A-Za-z_][\w.]*:[A-Za-z_][\w.]*", v):
+            return v
+        raise ValueError(f"unknown controller {v!r} (available: paper-nn, los-pid, mpc, or "
+                         "'module:Class')")
 
 
 class NavCase(FreeCase):

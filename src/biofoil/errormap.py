@@ -1,12 +1,19 @@
 """The navigation error study (the paper's Fig. 11): circular arcs 20 chords long starting at
 the vehicle's initial position tangent to its heading, for several radii and speeds; rms and
 max perpendicular error. Run like the sweep: local pool or Dask, one atomic result file per
-run, resumable."""
+run, resumable.
+
+With several controllers (``biofoil errormap --controllers paper-nn,los-pid,mpc``) every
+controller flies the same arcs and the paper's three sample cases (:data:`PAPER_CASES`, the
+waypoints of ``examples/case1_random.toml``, ``case2_square.toml``, ``case3_abrupt.toml``),
+and :func:`write_comparison` writes the side-by-side table (``comparison.csv``, ``.md``,
+``.json``) and figure (``comparison.png``)."""
 
 from __future__ import annotations
 
 import json
 import os
+import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -31,7 +38,45 @@ class ArcRun:
 
     @property
     def run_id(self) -> str:
-        return f"{self.controller}_R{self.radius_c:g}_V{self.speed_c:g}"
+        return f"{_safe(self.controller)}_R{self.radius_c:g}_V{self.speed_c:g}"
+
+
+@dataclass(frozen=True)
+class CaseRun:
+    """One of the paper's sample navigation cases flown by one controller."""
+
+    name: str                   # a key of PAPER_CASES
+    controller: str = "paper-nn"
+    dt: float = 0.0025
+
+    @property
+    def run_id(self) -> str:
+        return f"{_safe(self.controller)}_{self.name}"
+
+
+def _safe(name: str) -> str:
+    """A controller name usable in a file name ('module:Class' -> 'module_Class')."""
+    return re.sub(r"[^\w.-]", "_", name)
+
+
+# The paper's sample cases (Figs. 12-14), as in examples/case{1,2,3}_*.toml: waypoints [m],
+# initial speed 1.0 m/s toward -x, sampling 0.25 s, look-ahead 1.0 s.
+PAPER_CASES = {
+    "case1_random": {"points": [[0.0, 0.0], [-2.448, 0.612], [-4.896, -0.612],
+                                [-7.344, 1.224], [-9.792, 0.0]], "max_time_s": 20.0},
+    "case2_square": {"points": [[0.0, 0.0], [-4.896, 0.0], [-4.896, 4.896], [0.0, 4.896],
+                                [0.0, 0.0]], "max_time_s": 30.0},
+    "case3_abrupt": {"points": [[0.0, 0.0], [-3.06, 0.0], [-4.284, 1.836], [-5.508, -0.612],
+                                [-7.344, 1.224], [-9.792, 1.224], [-12.24, 1.224]],
+                     "max_time_s": 25.0},
+}
+
+
+def _controller(name: str, case, model: str | None, forward_model: str | None):
+    from .controllers import ControllerContext, make_controller
+
+    m = model if name == "paper-nn" else forward_model if name == "mpc" else None
+    return make_controller(name, ControllerContext.from_case(case, model=m))
 
 
 def arc_points(radius: float, length: float, spacing: float) -> np.ndarray:
@@ -41,10 +86,12 @@ def arc_points(radius: float, length: float, spacing: float) -> np.ndarray:
     return np.column_stack([-radius * np.sin(phi), radius * (1.0 - np.cos(phi))])
 
 
-def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None) -> dict:
+def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
+            forward_model: str | None = None) -> dict:
+    """Fly one arc; the result record (rms/max error [c], completed, ...). ``model`` is the
+    paper network's file, ``forward_model`` the MPC's (default: the shipped ones)."""
     from .config import parse_case
-    from .navigation import PaperController, Path2D, navigate
-    from .network import load, load_shipped
+    from .navigation import Path2D, navigate
     from .simulation import SimulationDiverged
 
     pts = arc_points(run.radius_c * chord, run.length_c * chord, 0.5 * chord)
@@ -55,7 +102,7 @@ def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None) -> dict
                                       "lookahead_s": run.lookahead_s,
                                       "max_time_s": 1.5 * run.length_c / run.speed_c},
                        "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
-    net = load(model) if model else load_shipped()
+    ctrl = _controller(run.controller, case, model, forward_model)
     out = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "ok",
            "error": ""}
     try:
@@ -63,8 +110,8 @@ def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None) -> dict
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = navigate(case, Path2D(pts), PaperController(net, run.lookahead_s, chord),
-                           run.sampling_s, run.lookahead_s, case.navigation.max_time_s)
+            res = navigate(case, Path2D(pts), ctrl, run.sampling_s, run.lookahead_s,
+                           case.navigation.max_time_s)
     except SimulationDiverged as exc:
         out.update({"status": "failed", "error": str(exc)})
         return out
@@ -79,11 +126,47 @@ def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None) -> dict
     return out
 
 
-def _job(run: ArcRun, path: str, model: str | None, init: bool = False) -> dict:
+def run_case(run: CaseRun, model: str | None = None, forward_model: str | None = None) -> dict:
+    """Fly one of the paper's sample cases; the result record."""
+    import warnings
+
+    from .config import parse_case
+    from .navigation import Path2D, navigate
+    from .simulation import SimulationDiverged
+
+    pc = PAPER_CASES[run.name]
+    case = parse_case({"waypoints": {"points": pc["points"]}, "initial": {"speed": 1.0},
+                       "navigation": {"sampling_s": 0.25, "lookahead_s": 1.0,
+                                      "max_time_s": pc["max_time_s"],
+                                      "controller": run.controller},
+                       "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
+    chord = case.body.chord
+    ctrl = _controller(run.controller, case, model, forward_model)
+    out = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "ok",
+           "error": ""}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            nav = case.navigation
+            res = navigate(case, Path2D(pc["points"]), ctrl, nav.sampling_s, nav.lookahead_s,
+                           nav.max_time_s)
+    except SimulationDiverged as exc:
+        out.update({"status": "failed", "error": str(exc)})
+        return out
+    s = res.summary(chord)
+    out.update({k: s[k] for k in ("rms_error_c", "max_error_c", "completed", "mean_speed",
+                                  "final_distance_c", "duration_s")})
+    out["mean_speed_c"] = s["mean_speed"] / chord
+    return out
+
+
+def _job(run: ArcRun | CaseRun, path: str, model: str | None, init: bool = False,
+         forward_model: str | None = None) -> dict:
     if init:
         _worker_init(ignore_sigint=False)
     try:
-        rec = run_arc(run, model=model)
+        rec = (run_case(run, model, forward_model) if isinstance(run, CaseRun)
+               else run_arc(run, model=model, forward_model=forward_model))
     except Exception as exc:
         rec = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "failed",
                "error": f"{exc.__class__.__name__}: {exc}"}
@@ -91,8 +174,12 @@ def _job(run: ArcRun, path: str, model: str | None, init: bool = False) -> dict:
     return {"run_id": rec["run_id"], "status": rec["status"]}
 
 
-def run_errormap(runs: list[ArcRun], out_dir: Path, workers: int | None = None,
-                 scheduler=None, model: str | None = None, progress=None) -> list[dict]:
+def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | None = None,
+                 scheduler=None, model: str | None = None, progress=None,
+                 forward_model: str | None = None) -> list[dict]:
+    """Fly the runs not yet finished (a local pool of ``workers`` processes, 0 = serially
+    here, or Dask at ``scheduler``), then write errormap.csv/.json (the arcs) and, if there
+    are case runs, paper_cases.csv/.json; returns one row per run."""
     out_dir = Path(out_dir)
     rdir = out_dir / "runs"
     rdir.mkdir(parents=True, exist_ok=True)
@@ -107,7 +194,7 @@ def run_errormap(runs: list[ArcRun], out_dir: Path, workers: int | None = None,
 
             client = Client(scheduler) if isinstance(scheduler, str) else scheduler
             futs = [client.submit(_job, r, str(rdir / f"{r.run_id}.json"), model, True,
-                                  pure=False) for r in todo]
+                                  forward_model, pure=False) for r in todo]
             for k, _ in enumerate(as_completed(futs), start=1):
                 if progress:
                     progress(n0 + k, len(runs))
@@ -115,7 +202,7 @@ def run_errormap(runs: list[ArcRun], out_dir: Path, workers: int | None = None,
                 client.close()
         elif workers == 0 or len(todo) == 1:
             for k, r in enumerate(todo, start=1):
-                _job(r, str(rdir / f"{r.run_id}.json"), model)
+                _job(r, str(rdir / f"{r.run_id}.json"), model, False, forward_model)
                 if progress:
                     progress(n0 + k, len(runs))
         else:
@@ -125,8 +212,8 @@ def run_errormap(runs: list[ArcRun], out_dir: Path, workers: int | None = None,
             with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
                                      mp_context=mp.get_context("spawn"),
                                      initializer=_worker_init) as ex:
-                futs = [ex.submit(_job, r, str(rdir / f"{r.run_id}.json"), model)
-                        for r in todo]
+                futs = [ex.submit(_job, r, str(rdir / f"{r.run_id}.json"), model, False,
+                                  forward_model) for r in todo]
                 for k, f in enumerate(as_completed(futs), start=1):
                     f.result()
                     if progress:
@@ -134,28 +221,206 @@ def run_errormap(runs: list[ArcRun], out_dir: Path, workers: int | None = None,
     rows = []
     for r in runs:
         rec = read_case_file(rdir / f"{r.run_id}.json") or {"status": "missing"}
-        rows.append({"controller": r.controller, "radius_c": r.radius_c, "speed_c": r.speed_c,
+        where = ({"case": r.name} if isinstance(r, CaseRun)
+                 else {"radius_c": r.radius_c, "speed_c": r.speed_c})
+        rows.append({"controller": r.controller, **where,
                      "rms_error_c": rec.get("rms_error_c", np.nan),
                      "max_error_c": rec.get("max_error_c", np.nan),
                      "completed": rec.get("completed", False),
                      "mean_speed_c": rec.get("mean_speed_c", np.nan),
                      "status": rec.get("status"), "error": rec.get("error", ""),
                      "_trace": rec.get("trace")})
-    _write_tables(out_dir, rows)
+    arcs = [r for r in rows if "case" not in r]
+    cases = [r for r in rows if "case" in r]
+    if arcs or not cases:
+        _write_tables(out_dir, arcs, "errormap", ARC_COLUMNS)
+    if cases:
+        _write_tables(out_dir, cases, "paper_cases", CASE_COLUMNS)
     return rows
 
 
-def _write_tables(out_dir: Path, rows: list[dict]) -> None:
+ARC_COLUMNS = ["controller", "radius_c", "speed_c", "rms_error_c", "max_error_c", "completed",
+               "mean_speed_c", "status", "error"]
+CASE_COLUMNS = ["controller", "case", "rms_error_c", "max_error_c", "completed",
+                "mean_speed_c", "status", "error"]
+
+
+def _write_tables(out_dir: Path, rows: list[dict], stem: str, cols: list[str]) -> None:
     import csv
 
-    cols = ["controller", "radius_c", "speed_c", "rms_error_c", "max_error_c", "completed",
-            "mean_speed_c", "status", "error"]
-    tmp = out_dir / ".tmp-errormap.csv"
+    tmp = out_dir / f".tmp-{stem}.csv"
     with tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
-    os.replace(tmp, out_dir / "errormap.csv")
-    tmpj = out_dir / ".tmp-errormap.json"
+    os.replace(tmp, out_dir / f"{stem}.csv")
+    tmpj = out_dir / f".tmp-{stem}.json"
     tmpj.write_text(json.dumps([{k: r[k] for k in cols} for r in rows], indent=1))
-    os.replace(tmpj, out_dir / "errormap.json")
+    os.replace(tmpj, out_dir / f"{stem}.json")
+
+
+def _label(r: dict) -> str:
+    return r["case"] if "case" in r else f"arc R/c={r['radius_c']:g} V/c={r['speed_c']:g}"
+
+
+def comparison(rows: list[dict], target_c: float = 0.01, target_min_radius: float = 4.0,
+               baseline: str = "paper-nn") -> dict:
+    """The side-by-side table of a multi-controller run: one entry per arc or case with each
+    controller's rms and max error [c], the best controller (lowest rms), and the checks of
+    the issue's target (best rms <= ``target_c`` on every arc with R/c >=
+    ``target_min_radius``; the best non-baseline controller better than ``baseline``
+    everywhere)."""
+    ctrls = list(dict.fromkeys(r["controller"] for r in rows))
+    table: dict[str, dict] = {}
+    for r in rows:
+        e = table.setdefault(_label(r), {"test": _label(r), "kind": "case" if "case" in r
+                                         else "arc", **({"case": r["case"]} if "case" in r
+                                                        else {"radius_c": r["radius_c"],
+                                                              "speed_c": r["speed_c"]})})
+        e[r["controller"]] = {"rms_error_c": _num(r["rms_error_c"]),
+                              "max_error_c": _num(r["max_error_c"]),
+                              "completed": bool(r["completed"]), "status": r["status"]}
+    entries = list(table.values())
+    for e in entries:
+        ok = {c: e[c]["rms_error_c"] for c in ctrls
+              if c in e and e[c]["status"] == "ok" and e[c]["rms_error_c"] is not None}
+        e["best"] = min(ok, key=ok.get) if ok else None
+    others = [c for c in ctrls if c != baseline]
+    checks = {}
+    arcs = [e for e in entries if e["kind"] == "arc" and e["radius_c"] >= target_min_radius]
+    if arcs:
+        bad = [e["test"] for e in arcs if e["best"] is None
+               or e[e["best"]]["rms_error_c"] > target_c]
+        checks["target_rms"] = {"target_c": target_c, "min_radius_c": target_min_radius,
+                                "met": not bad, "missed": bad}
+    if baseline in ctrls and others:
+        per = {}
+        for c in others:
+            worse = [e["test"] for e in entries if c not in e or baseline not in e
+                     or e[c]["rms_error_c"] is None or e[baseline]["rms_error_c"] is None
+                     or not e[c]["rms_error_c"] < e[baseline]["rms_error_c"]]
+            per[c] = {"better_everywhere": not worse, "not_better": worse}
+        checks["better_than_" + baseline] = per
+    return {"controllers": ctrls, "entries": entries, "checks": checks}
+
+
+def _num(v) -> float | None:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return None
+    return v if np.isfinite(v) else None
+
+
+def write_comparison(rows: list[dict], out_dir: Path) -> list[Path]:
+    """comparison.csv, comparison.md, comparison.json and comparison.png of a
+    multi-controller run (see :func:`comparison`)."""
+    import csv
+
+    out_dir = Path(out_dir)
+    comp = comparison(rows)
+    ctrls = comp["controllers"]
+    files = []
+    cols = ["test", "kind", "radius_c", "speed_c", "case"]
+    cols += [f"{c}_{k}" for c in ctrls for k in ("rms_error_c", "max_error_c", "completed")]
+    cols += ["best"]
+    flat = []
+    for e in comp["entries"]:
+        row = {k: e.get(k, "") for k in ("test", "kind", "radius_c", "speed_c", "case")}
+        for c in ctrls:
+            for k in ("rms_error_c", "max_error_c", "completed"):
+                row[f"{c}_{k}"] = e.get(c, {}).get(k, "")
+        row["best"] = e["best"] or ""
+        flat.append(row)
+    tmp = out_dir / ".tmp-comparison.csv"
+    with tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        w.writerows(flat)
+    os.replace(tmp, out_dir / "comparison.csv")
+    files.append(out_dir / "comparison.csv")
+    tmp = out_dir / ".tmp-comparison.json"
+    tmp.write_text(json.dumps(comp, indent=1))
+    os.replace(tmp, out_dir / "comparison.json")
+    files.append(out_dir / "comparison.json")
+    tmp = out_dir / ".tmp-comparison.md"
+    tmp.write_text(comparison_markdown(comp))
+    os.replace(tmp, out_dir / "comparison.md")
+    files.append(out_dir / "comparison.md")
+    files.append(comparison_plot(comp, out_dir / "comparison.png"))
+    return files
+
+
+def comparison_markdown(comp: dict) -> str:
+    """The comparison as a markdown table (rms / max error in chords; best in bold)."""
+    ctrls = comp["controllers"]
+    lines = ["| test | " + " | ".join(f"{c} rms / max [c]" for c in ctrls) + " | best |",
+             "|---|" + "---|" * (len(ctrls) + 1)]
+    for e in comp["entries"]:
+        cells = []
+        for c in ctrls:
+            d = e.get(c)
+            if d is None or d["rms_error_c"] is None:
+                cells.append(d["status"] if d else "-")
+                continue
+            txt = f"{d['rms_error_c']:.4f} / {d['max_error_c']:.4f}"
+            if not d["completed"]:
+                txt += " (not completed)"
+            cells.append(f"**{txt}**" if c == e["best"] else txt)
+        lines.append(f"| {e['test']} | " + " | ".join(cells) + f" | {e['best'] or '-'} |")
+    lines.append("")
+    for name, chk in comp["checks"].items():
+        if name == "target_rms":
+            lines.append(f"- Target, best rms <= {chk['target_c']:g} c on every arc with R/c >= "
+                         f"{chk['min_radius_c']:g}: {'met' if chk['met'] else 'missed'}"
+                         + (f" (missed: {', '.join(chk['missed'])})" if chk["missed"] else ""))
+        else:
+            for c, d in chk.items():
+                lines.append(f"- {c} better than {name.removeprefix('better_than_')} everywhere: "
+                             f"{'yes' if d['better_everywhere'] else 'no'}"
+                             + (f" (not on: {', '.join(d['not_better'])})"
+                                if d["not_better"] else ""))
+    return "\n".join(lines) + "\n"
+
+
+def comparison_plot(comp: dict, path: Path) -> Path:
+    """rms error against R/c per controller, one panel per speed, and the paper cases."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ctrls = comp["controllers"]
+    arcs = [e for e in comp["entries"] if e["kind"] == "arc"]
+    cases = [e for e in comp["entries"] if e["kind"] == "case"]
+    speeds = sorted({e["speed_c"] for e in arcs})
+    n = len(speeds) + (1 if cases else 0)
+    fig, axes = plt.subplots(1, max(n, 1), figsize=(4.2 * max(n, 1), 4.0), squeeze=False)
+    axes = axes[0]
+    for ax, v in zip(axes, speeds, strict=False):
+        for c in ctrls:
+            rr = sorted((e for e in arcs if e["speed_c"] == v and c in e
+                         and e[c]["rms_error_c"] is not None), key=lambda e: e["radius_c"])
+            ax.plot([e["radius_c"] for e in rr], [e[c]["rms_error_c"] for e in rr], "o-",
+                    label=c)
+        ax.axhline(0.01, color="k", lw=0.8, ls=":", label="1 % of chord")
+        ax.set(xscale="log", yscale="log", xlabel="R / c", ylabel="rms error / c",
+               title=f"arcs, V/c = {v:g}")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    if cases:
+        ax = axes[len(speeds)]
+        w = 0.8 / max(len(ctrls), 1)
+        for k, c in enumerate(ctrls):
+            vals = [e[c]["rms_error_c"] if c in e and e[c]["rms_error_c"] is not None
+                    else np.nan for e in cases]
+            ax.bar(np.arange(len(cases)) + (k - (len(ctrls) - 1) / 2) * w, vals, w, label=c)
+        ax.set_xticks(np.arange(len(cases)), [e["test"] for e in cases], fontsize=8)
+        ax.set(ylabel="rms error / c", title="the paper's sample cases")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -28,6 +28,10 @@ class PathError(ValueError):
     """Waypoints that cannot make a path."""
 
 
+class ControllerError(ValueError):
+    """A controller that returned something other than a finite command."""
+
+
 class Path2D:
     """Cubic spline through the waypoints, parameterised by arc length (chord-length knots,
     then re-parameterised on a dense table)."""
@@ -93,6 +97,23 @@ class Path2D:
                 best_d, best_s = dd, s[j] + t * (s[j + 1] - s[j])
         return float(best_s), float(best_d)
 
+    def signed_curvature(self, s) -> np.ndarray:
+        """Signed curvature [1/m] at arc length ``s`` [m]: positive where the path turns
+        counter-clockwise (to its left), inertial frame."""
+        u = np.interp(s, self._s, self._uu)
+        d1, d2 = self._sp(u, 1), self._sp(u, 2)
+        return (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / np.linalg.norm(
+            d1, axis=-1) ** 3
+
+    def frame(self, x: np.ndarray, s: float) -> tuple[float, float]:
+        """(signed cross-track error [m], path tangent angle [rad]) of the inertial point
+        ``x`` [m] relative to the path point at arc length ``s`` [m]. The error is positive
+        when ``x`` lies to the left of the path (the side its normal n = (-t_y, t_x) points
+        to); the tangent angle is atan2(t_y, t_x), counter-clockwise from +x."""
+        p, t = self.point(s), self.tangent(s)
+        return (float((x[0] - p[0]) * -t[1] + (x[1] - p[1]) * t[0]),
+                float(np.arctan2(t[1], t[0])))
+
     def tight_segments(self, min_radius: float) -> list[int]:
         """Indices of waypoint segments where the path turns tighter than ``min_radius``."""
         out = []
@@ -147,7 +168,10 @@ class PaperController:
 
 def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: float,
              max_time_s: float, progress=None) -> NavResult:
-    """Run the procedure on a free-swimming case (its [schedule] is ignored)."""
+    """Run the procedure on a free-swimming case (its [schedule] is ignored) with any
+    controller of the :class:`biofoil.controllers.Controller` protocol: ``reset()`` once,
+    then ``act(observation(...))`` -> theta_TE command [rad] every ``sampling_s`` [s]. A
+    non-finite command raises :class:`ControllerError`."""
     from .freeswim import Swimmer
     from .vehicle import Schedule
 
@@ -180,15 +204,19 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
             res.completed = True
             break
         if k % per == 0:
-            V = float(np.hypot(st.u, st.v))
-            fwd = np.array([-np.cos(st.theta), -np.sin(st.theta)])   # nose direction
-            ey = np.array([-np.sin(st.theta), np.cos(st.theta)])     # body y axis
-            target = _lookahead_point(path, X, fwd, s_now, V * lookahead_s)
             i_prev = max(0, len(hist_theta) - 1 - lag)
-            obs = {"speed": V, "dy": float((target - X) @ ey), "theta": st.theta,
-                   "theta_prev": hist_theta[i_prev], "theta_te": sw.theta_te(),
-                   "theta_te_prev": hist_te[i_prev], "target": target, "x": X}
-            cmd = float(np.clip(controller.act(obs), -max_te, max_te))
+            obs = observation(sw, path, s_now, lookahead_s, hist_theta[i_prev], hist_te[i_prev],
+                              sampling_s)
+            raw = controller.act(obs)
+            try:
+                cmd = float(raw)
+            except (TypeError, ValueError):
+                cmd = float("nan")
+            if not np.isfinite(cmd):
+                raise ControllerError(f"controller {getattr(controller, 'name', controller)!r}"
+                                      f" returned {raw!r} at t = {sw.t:g} s, expected a "
+                                      "finite trailing-edge command [rad]")
+            cmd = float(np.clip(cmd, -max_te, max_te))
             now = sw.theta_te()
             ramp = max(DT2, abs(cmd - now) / max_rate)
             t0 = sw.t
@@ -209,6 +237,68 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     X = np.array([sw.state.x, sw.state.y])
     res.final_distance_c = float(np.hypot(*(X - path.point(path.length))) / c)
     return res
+
+
+def observation(sw, path: Path2D, s_now: float, lookahead_s: float, theta_prev: float,
+                theta_te_prev: float, sampling_s: float = DT2) -> dict:
+    """The observation a controller's ``act`` receives (see :mod:`biofoil.controllers` for the
+    protocol), built from a :class:`~biofoil.freeswim.Swimmer` at its current state and a path.
+
+    ``s_now`` [m] is the arc length of the path point closest to the centre of mass (from
+    :meth:`Path2D.project`); ``theta_prev`` and ``theta_te_prev`` [rad] are the pitch and the
+    trailing-edge angle Delta_T2 = 0.25 s earlier (the current ones at the start).
+
+    Keys (SI units, radians, inertial frame: x right, y up, angles counter-clockwise from +x,
+    unless said otherwise):
+
+    * ``t``, ``dt``, ``sampling_s``, ``lookahead_s`` [s]: time, solver step, controller
+      sampling interval, look-ahead time Delta_T1; ``chord`` [m]; ``max_te`` [rad],
+      ``max_te_rate`` [rad/s]: the vehicle's trailing-edge limits.
+    * ``x`` (2,) [m]: centre of mass; ``u``, ``v`` [m/s]: its inertial velocity; ``speed``
+      [m/s]; ``u_body``, ``v_body`` [m/s]: the velocity in body axes (x_b from the nose to the
+      tail, y_b 90 deg counter-clockwise from it), so forward motion has ``u_body`` < 0;
+      ``omega`` [rad/s]: yaw rate, counter-clockwise positive.
+    * ``theta`` [rad]: pitch (the nose points along (-cos theta, -sin theta)); ``theta_prev``;
+      ``heading`` = theta + pi wrapped to (-pi, pi] [rad]: the nose direction; ``course``
+      [rad]: the direction of the velocity.
+    * ``theta_te``, ``theta_te_prev`` [rad]: trailing-edge angle now and Delta_T2 earlier
+      (positive turns the tail toward +y_b, which turns the vehicle clockwise).
+    * ``target`` (2,) [m]: the paper's look-ahead point (forward coordinate V lookahead_s along
+      the nose); ``dy`` [m]: its lateral coordinate in body axes (the paper's Delta_y).
+    * ``s``, ``path_length`` [m]: arc length of the closest path point and of the path;
+      ``cross_track`` [m]: signed distance from the path, positive to its left (Fossen's
+      cross-track error with the opposite sign convention is ``-cross_track``);
+      ``path_angle`` [rad]: the path tangent's direction at ``s``; ``curvature`` [1/m]: signed
+      curvature at ``s`` (positive turning counter-clockwise); ``curvature_ahead`` [1/m]: its
+      mean over the next V lookahead_s of path.
+    * ``path``: the :class:`Path2D` itself (for model-based controllers).
+    """
+    st = sw.state
+    c = sw.case.body.chord
+    veh = sw.case.vehicle
+    X = np.array([st.x, st.y])
+    V = float(np.hypot(st.u, st.v))
+    cth, sth = np.cos(st.theta), np.sin(st.theta)
+    fwd = np.array([-cth, -sth])      # nose direction
+    ey = np.array([-sth, cth])        # body y axis
+    target = _lookahead_point(path, X, fwd, s_now, V * lookahead_s)
+    e, chi_p = path.frame(X, s_now)
+    s_far = min(path.length, s_now + max(V * lookahead_s, 1e-9))
+    k_ahead = float(np.mean(path.signed_curvature(np.linspace(s_now, s_far, 21))))
+    return {"t": float(sw.t), "dt": float(sw.dt), "sampling_s": float(sampling_s),
+            "lookahead_s": float(lookahead_s), "chord": float(c),
+            "max_te": float(np.radians(veh.max_te_deg)),
+            "max_te_rate": float(np.radians(veh.max_te_rate_deg_s)),
+            "x": X, "u": float(st.u), "v": float(st.v), "speed": V,
+            "u_body": float(cth * st.u + sth * st.v), "v_body": float(-sth * st.u + cth * st.v),
+            "omega": float(st.omega), "theta": float(st.theta), "theta_prev": float(theta_prev),
+            "heading": float(np.angle(np.exp(1j * (st.theta + np.pi)))),
+            "course": float(np.arctan2(st.v, st.u)),
+            "theta_te": float(sw.theta_te()), "theta_te_prev": float(theta_te_prev),
+            "target": target, "dy": float((target - X) @ ey),
+            "s": float(s_now), "path_length": float(path.length), "cross_track": e,
+            "path_angle": chi_p, "curvature": float(path.signed_curvature(s_now)),
+            "curvature_ahead": k_ahead, "path": path}
 
 
 def _lookahead_point(path: Path2D, X, fwd, s_now, dist) -> np.ndarray:
