@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import singularities, wakepanel
 from .geometry import Panels
 from .kinematics import Pose
 from .loads import dphi_dt, integrate_loads, pressure_coefficient
@@ -101,6 +102,13 @@ class UnsteadyFlow:
         control point and of the TE node (rigid motion + ``shape_velocity`` (N+1, 2), the
         body-frame velocity of the nodes due to deformation)."""
         R = rotation(pose.theta)
+        if not singularities._REFERENCE:
+            sv = (np.zeros((0, 2)) if shape_velocity is None
+                  else np.ascontiguousarray(shape_velocity, dtype=float))
+            nodes, mid, tan, nrm, length, v_cp, v_te = wakepanel.place(
+                self._contour, self.ref_point[0], self.ref_point[1], pose.theta, pose.x,
+                pose.y, pose.u, pose.v, pose.omega, sv)
+            return BodyInstant(Panels(nodes, mid, tan, nrm, length), v_cp, v_te, R)
         X0 = np.array([pose.x, pose.y])
         nodes = X0 + (self._contour - self.ref_point) @ R.T
         pan = Panels.from_nodes(nodes)

@@ -261,12 +261,19 @@ def solve_instant(
     pan = body.panels
     nrm, tan = pan.normal, pan.tangent
     P = mats.perimeter
-    F = blob_velocity(vortex_pos, vortex_gamma, core, pan.mid)  # free vortices at the cps
-    Fn = np.einsum("ik,ik->i", F, nrm)
-    Ft = np.einsum("ik,ik->i", F, tan)
-    Vn = np.einsum("ik,ik->i", body.v_cp, nrm)
-    Vt = np.einsum("ik,ik->i", body.v_cp, tan)
-    vscale = max(float(np.abs(body.v_cp).max()), float(np.abs(F).max(initial=0.0)), 1e-300)
+    if singularities._REFERENCE:
+        F = blob_velocity(vortex_pos, vortex_gamma, core, pan.mid)  # free vortices at the cps
+        Fn = np.einsum("ik,ik->i", F, nrm)
+        Ft = np.einsum("ik,ik->i", F, tan)
+        Vn = np.einsum("ik,ik->i", body.v_cp, nrm)
+        Vt = np.einsum("ik,ik->i", body.v_cp, tan)
+        vscale = max(float(np.abs(body.v_cp).max()), float(np.abs(F).max(initial=0.0)), 1e-300)
+    else:
+        # the same, in one pass (serial: at most N M = 40 x a few thousand pairs)
+        Fn, Ft, Vn, Vt, vscale = wakepanel.control_point_velocities(
+            np.ascontiguousarray(vortex_pos[:, 0]), np.ascontiguousarray(vortex_pos[:, 1]),
+            np.ascontiguousarray(vortex_gamma, dtype=float), core * core, pan.mid, nrm, tan,
+            np.ascontiguousarray(body.v_cp))
     te = pan.nodes[0].copy()
 
     if not lifting:

@@ -302,3 +302,89 @@ def integrate_surface_potential(phi_c, Qt, length, i0):
     for i in range(i0 - 1, -1, -1):
         phi[i] = phi[i + 1] - 0.5 * (Qt[i + 1] * length[i + 1] + Qt[i] * length[i])
     return phi
+
+
+@njit(cache=True, error_model="numpy")
+def place(contour, refx, refy, theta, x0, y0, u0, v0, omega, shape_velocity):
+    """model.UnsteadyFlow.place in one pass: the inertial nodes of the body-frame ``contour``
+    (reference point (refx, refy) at (x0, y0), pitch ``theta``), the panels' centres, unit
+    tangents, outward normals (-t_y, t_x) and lengths, and the velocity of every control
+    point and of the TE node: rigid motion (u0, v0, omega) plus the body-frame node velocity
+    ``shape_velocity`` (N+1, 2; an empty array for none) rotated, averaged to the centres."""
+    c = math.cos(theta)
+    s = math.sin(theta)
+    n1 = contour.shape[0]
+    n = n1 - 1
+    nodes = np.empty((n1, 2))
+    for k in range(n1):
+        bx = contour[k, 0] - refx
+        by = contour[k, 1] - refy
+        nodes[k, 0] = x0 + c * bx - s * by
+        nodes[k, 1] = y0 + s * bx + c * by
+    mid = np.empty((n, 2))
+    tan = np.empty((n, 2))
+    nrm = np.empty((n, 2))
+    length = np.empty(n)
+    v_cp = np.empty((n, 2))
+    deform = shape_velocity.shape[0] == n1
+    for k in range(n):
+        dx = nodes[k + 1, 0] - nodes[k, 0]
+        dy = nodes[k + 1, 1] - nodes[k, 1]
+        l = math.hypot(dx, dy)
+        length[k] = l
+        tan[k, 0] = dx / l
+        tan[k, 1] = dy / l
+        nrm[k, 0] = -dy / l
+        nrm[k, 1] = dx / l
+        mx = 0.5 * (nodes[k + 1, 0] + nodes[k, 0])
+        my = 0.5 * (nodes[k + 1, 1] + nodes[k, 1])
+        mid[k, 0] = mx
+        mid[k, 1] = my
+        vx = u0 - omega * (my - y0)
+        vy = v0 + omega * (mx - x0)
+        if deform:
+            sx = 0.5 * (shape_velocity[k, 0] + shape_velocity[k + 1, 0])
+            sy = 0.5 * (shape_velocity[k, 1] + shape_velocity[k + 1, 1])
+            vx += c * sx - s * sy
+            vy += s * sx + c * sy
+        v_cp[k, 0] = vx
+        v_cp[k, 1] = vy
+    v_te = np.empty(2)
+    v_te[0] = u0 - omega * (nodes[0, 1] - y0)
+    v_te[1] = v0 + omega * (nodes[0, 0] - x0)
+    if deform:
+        v_te[0] += c * shape_velocity[0, 0] - s * shape_velocity[0, 1]
+        v_te[1] += s * shape_velocity[0, 0] + c * shape_velocity[0, 1]
+    return nodes, mid, tan, nrm, length, v_cp, v_te
+
+
+@njit(cache=True, error_model="numpy")
+def control_point_velocities(sx, sy, sg, core2, mid, nrm, tan, v_cp):
+    """Normal / tangential components at the control points of the free vortices' velocity
+    (Krasny blobs, singularities.blob_velocity) and of the surface velocity, and the velocity
+    scale max(|v_cp|, |F|) of the residual: (Fn, Ft, Vn, Vt, vscale)."""
+    n = mid.shape[0]
+    Fn = np.empty(n)
+    Ft = np.empty(n)
+    Vn = np.empty(n)
+    Vt = np.empty(n)
+    scale = 1e-300
+    for i in range(n):
+        px = mid[i, 0]
+        py = mid[i, 1]
+        u = 0.0
+        v = 0.0
+        for j in range(sx.shape[0]):
+            dx = px - sx[j]
+            dy = py - sy[j]
+            w = sg[j] / (dx * dx + dy * dy + core2)
+            u -= w * dy
+            v += w * dx
+        u /= TWO_PI
+        v /= TWO_PI
+        Fn[i] = u * nrm[i, 0] + v * nrm[i, 1]
+        Ft[i] = u * tan[i, 0] + v * tan[i, 1]
+        Vn[i] = v_cp[i, 0] * nrm[i, 0] + v_cp[i, 1] * nrm[i, 1]
+        Vt[i] = v_cp[i, 0] * tan[i, 0] + v_cp[i, 1] * tan[i, 1]
+        scale = max(scale, abs(u), abs(v), abs(v_cp[i, 0]), abs(v_cp[i, 1]))
+    return Fn, Ft, Vn, Vt, scale
