@@ -255,11 +255,13 @@ def test_shipped_forward_model_matches_its_table():
     rep = forward.metrics(m, X, Y)
     for t in ("dy_bar", "dtheta", "omega_bar_next"):
         assert rep[t]["unexplained"] < 0.01, (t, rep[t])
-    # the mirror symmetry of the physics: mirrored inputs give mirrored outputs
+    # the mirror symmetry of the physics: mirrored inputs give mirrored outputs, to within the
+    # fit's own error (a wrong sign in the mirror augmentation would give O(1) asymmetry)
     si = np.where(forward.LATERAL_IN, -1.0, 1.0)
     so = np.where(forward.LATERAL_OUT, -1.0, 1.0)
-    x = X[:50]
-    assert np.abs(m.predict(x * si) - m.predict(x) * so).max() < 0.05 * Y.std(axis=0).max()
+    asym = np.sqrt(np.mean((m.predict(X * si) - m.predict(X) * so) ** 2, axis=0))
+    fit = np.sqrt(np.mean((m.predict(X) - Y) ** 2, axis=0))
+    assert np.all(asym < 1.5 * fit) and np.all(asym < 0.05 * Y.std(axis=0)), (asym, fit)
 
 
 # --------------------------------------------------------------------------------------------
@@ -291,7 +293,7 @@ def test_user_controller_in_a_run(user_module):
     case = parse_case({"waypoints": {"points": pts}, "output": {"n_snapshots": 0}})
     ctrl = ctl.make_controller(f"{user_module}:Hold", options={"angle": 1.0})  # clipped
     res = navigate(case, Path2D(pts), ctrl, 0.25, 1.0, 0.3)
-    assert ctrl.calls == 2 and res.commands_deg == [30.0, 30.0]
+    assert ctrl.calls == 2 and res.commands_deg == pytest.approx([30.0, 30.0], abs=1e-9)
 
 
 # --------------------------------------------------------------------------------------------
@@ -352,3 +354,17 @@ def test_cli_controller_names(tmp_path):
     p = _cli("navigate", case, "-o", tmp_path / "n", "--controller", "nosuchmod:X")
     assert p.returncode == 2 and "--controller: cannot import module" in p.stderr
     assert "Traceback" not in p.stderr
+
+
+def test_cli_tune_and_train_forward_bad_input(tmp_path):
+    p = _cli("tune", "paper-nn", "-o", tmp_path / "g.json")
+    assert p.returncode == 2 and "can tune los-pid, mpc" in p.stderr
+    (tmp_path / "bad.json").write_text("{}")
+    p = _cli("tune", "los-pid", "--start", tmp_path / "bad.json", "-o", tmp_path / "g.json")
+    assert p.returncode == 2 and "not a gains file" in p.stderr and "Traceback" not in p.stderr
+    p = _cli("train-forward", tmp_path / "nosweep", "-o", tmp_path / "m.json")
+    assert p.returncode == 2 and "not a sweep directory" in p.stderr
+    (tmp_path / "t.csv").write_text("source,case_id\n" + "x,y\n" * 20)
+    p = _cli("train-forward", tmp_path / "t.csv", "-o", tmp_path / "m.json")
+    assert p.returncode == 2 and "t.csv" in p.stderr and "Traceback" not in p.stderr
+    assert not (tmp_path / "m.json").exists() and not (tmp_path / "g.json").exists()

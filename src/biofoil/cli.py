@@ -725,19 +725,27 @@ def tune(controller: str = typer.Argument(..., help="los-pid | mpc"),
          output: Path = typer.Option(..., "-o", "--output", help="Gains file (JSON)"),
          rounds: int = typer.Option(2, "--rounds", help="Rounds of the coordinate search"),
          workers: int = typer.Option(1, "--workers", help="Paths flown in parallel"),
+         start_file: Path | None = typer.Option(
+             None, "--start", help="Gains file to start from (default: the class defaults)"),
          quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Tune a controller's gains on training paths that exclude the error-map arcs (a
     coordinate search; writes the gains file that biofoil ships as data/<name>.json)."""
     out = _setup(quiet, verbose)
     from . import tuning
+    from .config import ConfigError
     from .controllers import load_gains
 
     if controller not in tuning.PARAMS:
         _fail(f"controller: can tune {', '.join(tuning.PARAMS)} (got {controller!r})")
     if rounds < 0 or workers < 1:
         _fail(f"--rounds must be >= 0 and --workers >= 1 (got {rounds}, {workers})")
+    try:
+        start = load_gains(controller, defaults_only=True)
+        if start_file is not None:
+            start.update(load_gains(controller, start_file))
+    except ConfigError as exc:
+        _fail(str(exc))
     _check_writable(output)
-    start = load_gains(controller, defaults_only=True)
     out.detail(f"start {start}; training paths "
                f"{[tp.name for tp in tuning.TRAINING_PATHS]}")
     doc = tuning.tune(controller, start, output, rounds, workers,

@@ -250,7 +250,11 @@ def read_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[dict], st
         raise ModelError(f"{p}: no forward-model table")
     rows = []
     with p.open() as fh:
-        for r in csv.DictReader(fh):
+        reader = csv.DictReader(fh)
+        missing = [k for k in FEATURES + TARGETS if k not in (reader.fieldnames or [])]
+        if missing:
+            raise ModelError(f"{p}: not a forward-model table (no column {missing[0]!r})")
+        for r in reader:
             try:
                 rows.append({k: (float(v) if k not in ("source", "case_id", "step") else v)
                              for k, v in r.items()})

@@ -2,10 +2,13 @@
 
 The training paths (:data:`TRAINING_PATHS`) start at the vehicle's initial position tangent
 to its heading (toward -x), like the error-map arcs, but none of them is an error-map arc:
-arcs of R/c = 3 and 12 (the map has 2, 4, 8, 16, 32) at V/c = 1.45 and 1.95 (the map has 1.2,
-1.7, 2.2), a cosine wave and a seeded random spline. :func:`tune` is a coordinate
+arcs of R/c = 3 and 12 (the map has 2, 4, 8, 16, 32) at V/c = 1.45 and 2.0 (the map has 1.2,
+1.7, 2.2), a cosine wave at V/c = 1.0 and a seeded random spline at V/c = 2.45, so that the
+speeds bracket the map's (a first tuning at 1.3-2.0 pushed the gains to the stability edge of
+its fastest path, beyond which V/c = 2.2 would lie). :func:`tune` is a coordinate
 (compass) search: each round tries every parameter up and down by its step, keeps a change
-that lowers the score, and halves the steps after a round without improvement. The score of a
+that lowers the score, and halves the steps after a round without improvement (integer
+parameters keep a step of 1). The score of a
 parameter set is mean(rms) + 0.2 mean(max) of the path error over the training paths, in
 chords, with 1 c added for every path not completed. ``biofoil tune los-pid`` runs it and
 writes the gains file that is shipped as ``biofoil/data/los_pid.json``.
@@ -51,18 +54,20 @@ def _spline_c(seed: int, n: int = 5, spacing: float = 2.0, amp: float = 0.8) -> 
 
 TRAINING_PATHS = (
     TrainingPath("arc_R3_right_V1.45", _arc_c(3.0, 6.0, -1.0), 1.45),
-    TrainingPath("arc_R12_left_V1.95", _arc_c(12.0, 6.0, 1.0), 1.95),
-    TrainingPath("cosine_A0.5_L8_V1.3", _cosine_c(0.5, 8.0, 8.0), 1.3),
-    TrainingPath("spline_seed3_V2.0", _spline_c(3), 2.0),
+    TrainingPath("arc_R12_left_V2.0", _arc_c(12.0, 6.0, 1.0), 2.0),
+    TrainingPath("cosine_A0.5_L8_V1.0", _cosine_c(0.5, 8.0, 8.0), 1.0),
+    TrainingPath("spline_seed3_V2.45", _spline_c(3), 2.45),
 )
 
 PARAMS = {  # name: (kind, initial step); 'mul' steps multiply/divide, 'add' steps add/subtract
     "los-pid": {"delta_c": ("mul", 1.5), "kp": ("mul", 1.5), "ki": ("mul", 2.0),
                 "kd": ("add", 0.1), "preview_c": ("add", 0.2)},
     "mpc": {"w_heading": ("mul", 2.0), "w_rate": ("mul", 3.0),
-            "disturbance_gain": ("add", 0.25)},
+            "disturbance_gain": ("add", 0.25), "horizon": ("add", 1)},
 }
-BOUNDS = {"kd": (0.0, 2.0), "preview_c": (0.0, 2.0), "disturbance_gain": (0.0, 1.0)}
+BOUNDS = {"kd": (0.0, 2.0), "preview_c": (0.0, 2.0), "disturbance_gain": (0.0, 1.0),
+          "horizon": (2, 8)}
+INTEGER = {"horizon"}
 
 
 def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = 0.0025,
@@ -184,6 +189,8 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
                         g[k] = best[k] + direction * steps[k]
                     lo, hi = BOUNDS.get(k, (1e-9, np.inf))
                     g[k] = float(np.clip(g[k], lo, hi))
+                    if k in INTEGER:
+                        g[k] = int(round(g[k]))
                     if g[k] == best[k]:
                         continue
                     sc = ev(g)
@@ -195,7 +202,8 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
                     save()
             if not improved:
                 for k, (kind, _) in specs.items():
-                    steps[k] = steps[k] ** 0.5 if kind == "mul" else steps[k] / 2
+                    if k not in INTEGER:
+                        steps[k] = steps[k] ** 0.5 if kind == "mul" else steps[k] / 2
     doc["gains"], doc["score"] = best, best_sc
     save()
     return doc
