@@ -25,6 +25,7 @@ Core module: numpy / scipy only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
@@ -95,7 +96,14 @@ class BodyMatrices:
     perimeter: float
     Ainv: np.ndarray   # (N, N) inverse of An (the compiled wake-panel iteration, wakepanel.py)
     Ainv_Bn: np.ndarray  # (N,) An^-1 Bn
-    Ginv: np.ndarray   # (N, N) inverse of (I/2 + D) (Green's identity)
+    G: np.ndarray      # (N, N) I/2 + D (Green's identity)
+
+    @cached_property
+    def Ginv(self) -> np.ndarray:
+        """(N, N) inverse of I/2 + D, made when first needed (non-lifting bodies)."""
+        if self.green_lu is not None:
+            return lu_solve(self.green_lu, np.eye(len(self.G)))
+        return singularities.dense_solve(self.G, np.eye(len(self.G)))
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
@@ -159,17 +167,15 @@ def body_matrices(panels: Panels) -> BodyMatrices:
         lu, green_lu = lu_factor(An), lu_factor(G)
         Ainv = lu_solve(lu, np.eye(n))
         phi_rigid = lu_solve(green_lu, S @ g)
-        Ginv = lu_solve(green_lu, np.eye(n))
     else:
         # numba elimination: LAPACK's thread start-up dominated these 40 x 40 solves
         lu = green_lu = None
         Ainv = singularities.dense_solve(An, np.eye(n))
-        Ginv = singularities.dense_solve(G, np.eye(n))
-        phi_rigid = Ginv @ (S @ g)
+        phi_rigid = singularities.dense_solve(G, S @ g)
     return BodyMatrices(An, lu, At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
                         panels.nodes[i_le].copy(), green_lu, S, phi_rigid, i_le,
                         panels.perimeter, np.ascontiguousarray(Ainv), Ainv @ Bn,
-                        np.ascontiguousarray(Ginv))
+                        G)
 
 
 # --------------------------------------------------------------------------------------------

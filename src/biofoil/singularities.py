@@ -316,15 +316,15 @@ def self_matrices(nodes, mid, nrm, tan):
             r1sq = x * x + y * y
             r2sq = xm * xm + y * y
             th = math.atan2(y * l, x * xm + y * y)
-            t1 = 0.5 * x * math.log(r1sq) if r1sq > 0.0 else 0.0
-            t2 = 0.5 * xm * math.log(r2sq) if r2sq > 0.0 else 0.0
-            S[i, j] = (t1 - t2 - l + y * th) / TWO_PI
+            lg1 = math.log(r1sq) if r1sq > 0.0 else 0.0
+            lg2 = math.log(r2sq) if r2sq > 0.0 else 0.0
+            S[i, j] = (0.5 * x * lg1 - 0.5 * xm * lg2 - l + y * th) / TWO_PI
             if i == j:
                 L = 0.0
                 TH[i, j] = 0.0
                 th = math.pi
             else:
-                L = 0.5 * math.log(r1sq / r2sq)
+                L = 0.5 * (lg1 - lg2)
                 TH[i, j] = th / TWO_PI
             L /= TWO_PI
             th /= TWO_PI

@@ -11,15 +11,17 @@ vertebra ends, with the NACA 4-digit thickness laid normal to it at the same cos
 stations as the undeformed section, so the panel count never changes. theta_TE > 0 turns the
 tail toward +y_body (docs/conventions.md).
 
-Core module: numpy / scipy only.
+Core module: numpy / scipy / numba.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicSpline
 
 from .geometry import GeometryError, naca4_thickness
@@ -88,7 +90,7 @@ class VertebraBody:
         s_j = np.linspace(0.0, 1.0, self.n_vertebrae + 1)
         sp = CubicSpline(s_j, np.eye(len(s_j)))
         s = self._stations
-        return sp(s), sp(s, 1)
+        return np.ascontiguousarray(sp(s)), np.ascontiguousarray(sp(s, 1))
 
     @cached_property
     def _contours(self) -> dict:
@@ -107,7 +109,23 @@ class VertebraBody:
             hit.setflags(write=False)
         return hit
 
+    @cached_property
+    def _ramp_mid(self) -> np.ndarray:
+        """ramp5 at the middle of each vertebra (the slope there is tan(theta_TE) times it)."""
+        mid = (np.arange(self.n_vertebrae) + 0.5) / self.n_vertebrae
+        return np.ascontiguousarray(ramp5((mid - self.x1_c) / (self.x2_c - self.x1_c)))
+
     def _contour(self, theta_te: float) -> np.ndarray:
+        from . import singularities
+
+        if not singularities._REFERENCE:
+            val, der = self._spline_operators
+            return _skin(math.tan(theta_te), self._ramp_mid, self.chord / self.n_vertebrae,
+                         val, der, self._half_thickness)
+        return self._contour_np(theta_te)
+
+    def _contour_np(self, theta_te: float) -> np.ndarray:
+        """NumPy reference of the compiled :func:`_skin`."""
         joints = self.skeleton(theta_te)
         val, der = self._spline_operators
         cx, cy = val @ joints[:, 0], val @ joints[:, 1]
@@ -188,3 +206,48 @@ def paper_schedule(prev_deg: float, cur_deg: float, next_deg: float,
     t = (t_cmd[0] - dt2, *t_cmd)
     a = tuple(np.radians([0.0, prev_deg, cur_deg, next_deg]))
     return Schedule(t, a)
+
+
+@njit(cache=True, error_model="numpy")
+def _skin(tan_theta, ramp_mid, seg_len, val, der, yt):
+    """VertebraBody.contour in one pass: vertebrae turned to arctan(tan_theta ramp_mid), their
+    ends through the spline operators (value ``val``, derivative ``der``), half thickness
+    ``yt`` laid along the normal; closed clockwise from the TE."""
+    nv = ramp_mid.shape[0]
+    jx = np.empty(nv + 1)
+    jy = np.empty(nv + 1)
+    jx[0] = 0.0
+    jy[0] = 0.0
+    for k in range(nv):
+        a = math.atan(tan_theta * ramp_mid[k])
+        jx[k + 1] = jx[k] + seg_len * math.cos(a)
+        jy[k + 1] = jy[k] + seg_len * math.sin(a)
+    ns = val.shape[0]
+    out = np.empty((2 * ns - 1, 2))
+    cxe = 0.0
+    cye = 0.0
+    for i in range(ns):
+        cx = 0.0
+        cy = 0.0
+        dx = 0.0
+        dy = 0.0
+        for k in range(nv + 1):
+            cx += val[i, k] * jx[k]
+            cy += val[i, k] * jy[k]
+            dx += der[i, k] * jx[k]
+            dy += der[i, k] * jy[k]
+        h = math.hypot(dx, dy)
+        nx = -dy / h
+        ny = dx / h
+        # lower surface reversed (TE .. LE) then upper (LE .. TE)
+        out[ns - 1 - i, 0] = cx - yt[i] * nx
+        out[ns - 1 - i, 1] = cy - yt[i] * ny
+        out[ns - 1 + i, 0] = cx + yt[i] * nx
+        out[ns - 1 + i, 1] = cy + yt[i] * ny
+        cxe = cx
+        cye = cy
+    out[0, 0] = cxe
+    out[0, 1] = cye
+    out[2 * ns - 2, 0] = cxe
+    out[2 * ns - 2, 1] = cye
+    return out

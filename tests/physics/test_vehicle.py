@@ -224,3 +224,10 @@ def test_compiled_step_matches_numpy_reference():
         assert np.abs(a[k] - b[k]).max() < 1e-9 * C
     for k in ("fx", "fy", "moment"):
         assert np.abs(a[k] - b[k]).max() <= 1e-6 * np.abs(b[k]).max()
+
+
+@pytest.mark.parametrize("deg", [0.0, 7.5, -30.0])
+def test_compiled_skin_matches_numpy_reference(deg):
+    vb = VertebraBody(n_panels=40)
+    th = np.radians(deg)
+    np.testing.assert_allclose(vb._contour(th), vb._contour_np(th), rtol=0, atol=1e-15)
