@@ -389,6 +389,7 @@ def comparison_plot(comp: dict, path: Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     ctrls = comp["controllers"]
     arcs = [e for e in comp["entries"] if e["kind"] == "arc"]
@@ -406,6 +407,9 @@ def comparison_plot(comp: dict, path: Path) -> Path:
         ax.axhline(0.01, color="k", lw=0.8, ls=":", label="1 % of chord")
         ax.set(xscale="log", yscale="log", xlabel="R / c", ylabel="rms error / c",
                title=f"arcs, V/c = {v:g}")
+        radii = sorted({e["radius_c"] for e in arcs})
+        ax.set_xticks(radii, [f"{r:g}" for r in radii])
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     if cases:
