@@ -368,3 +368,24 @@ def test_cli_tune_and_train_forward_bad_input(tmp_path):
     p = _cli("train-forward", tmp_path / "t.csv", "-o", tmp_path / "m.json")
     assert p.returncode == 2 and "t.csv" in p.stderr and "Traceback" not in p.stderr
     assert not (tmp_path / "m.json").exists() and not (tmp_path / "g.json").exists()
+
+
+def test_cli_errormap_compares_controllers_and_resumes(tmp_path):
+    out = tmp_path / "cmp"
+    args = ("errormap", "--controllers", "paper-nn,los-pid", "--no-paper-cases", "--radii", "8",
+            "--speeds", "2.2", "--length-c", "1", "--workers", "0", "-o", out, "-q")
+    p = _cli(*args)
+    assert p.returncode == 0, p.stderr
+    comp = json.loads((out / "comparison.json").read_text())
+    assert comp["controllers"] == ["paper-nn", "los-pid"] and len(comp["entries"]) == 1
+    e = comp["entries"][0]
+    assert e["test"] == "arc R/c=8 V/c=2.2" and e["los-pid"]["status"] == "ok"
+    rows = json.loads((out / "errormap.json").read_text())
+    assert [r["controller"] for r in rows] == ["paper-nn", "los-pid"]
+    assert not (out / "paper_cases.csv").exists()
+    for f in ("comparison.csv", "comparison.md", "comparison.png", "errormap.png"):
+        assert (out / f).stat().st_size > 100, f
+    run = out / "runs" / "los-pid_R8_V2.2.json"
+    before = run.stat().st_mtime_ns
+    p = _cli(*args)                                   # resumes: nothing is flown again
+    assert p.returncode == 0 and run.stat().st_mtime_ns == before
