@@ -393,10 +393,15 @@ def dense_solve(A, B):
 # (Greengard & Rokhlin 1987, the 2-D multipole expansion). The truncation error is at most
 #     sum_j |q_j| l_j / 2pi  (R / r)^p / (r - R),   r = |z - z_c|,
 # i.e. (1 / 1.5)^48 = 3.5e-9 of the monopole scale for r >= FAR_RADIUS R at FAR_ORDER = 48
-# terms (measured on NACA 0012, 40 panels: 1.0e-10 of the largest velocity on r = 1.5 R).
-# Points nearer than FAR_RADIUS R are summed directly.
+# terms; a point at r takes p = 48 ln 1.5 / ln(r / R) terms for the same bound (measured
+# on NACA 0012, 40 panels: 1.0e-10 of the largest velocity on r = 1.5 R). Points nearer than
+# FAR_RADIUS R are summed panel by panel (below).
 FAR_RADIUS = 1.5
 FAR_ORDER = 48
+# Nearer points: panels farther than PANEL_FAR lengths from the point use their own
+# five-term expansion (truncation (l / 2 |zeta|)^10 / 11 relative: 1.4e-11 at 6 l), the
+# others the exact integrals.
+PANEL_FAR = 6.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -422,14 +427,18 @@ def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, 
             pa *= za
             pb *= zb
     r_far = far_radius * R
+    log_ratio = math.log(far_radius)
     for i in range(points.shape[0]):
         px = points[i, 0]
         py = points[i, 1]
         z = px + 1j * py - zc
-        if abs(z) >= r_far:
+        rz = abs(z)
+        if rz >= r_far:
+            # the same bound (R / r)^p as at r_far with p terms: fewer terms farther out
+            p = min(order, int(math.ceil(order * log_ratio / math.log(rz / R))))
             inv = 1.0 / z
-            w = a[order - 1]
-            for k in range(order - 2, -1, -1):
+            w = a[p - 1]
+            for k in range(p - 2, -1, -1):
                 w = w * inv + a[k]
             w *= inv
             out[i, 0] = w.real
@@ -437,12 +446,24 @@ def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, 
             continue
         u = 0.0
         v = 0.0
+        wx = 0.0 + 0.0j
         for j in range(n):
             ax = nodes[j, 0]
             ay = nodes[j, 1]
             dx = nodes[j + 1, 0] - ax
             dy = nodes[j + 1, 1] - ay
             l = math.sqrt(dx * dx + dy * dy)
+            zeta = px - ax - 0.5 * dx + 1j * (py - ay - 0.5 * dy)
+            if abs(zeta) >= PANEL_FAR * l:
+                # this panel's own expansion about its centre (odd moments vanish):
+                # int ds / (zeta - s e) = l/zeta + e^2 l^3 / (12 zeta^3) + e^4 l^5 / (80 zeta^5)
+                #   + e^6 l^7 / (448 zeta^7) + e^8 l^9 / (2304 zeta^9), e = (dx + i dy) / l
+                inv = 1.0 / zeta
+                e2 = (dx + 1j * dy) * (dx + 1j * dy) * inv * inv
+                ser = 1.0 + e2 * (1.0 / 12.0 + e2 * (1.0 / 80.0 + e2 * (1.0 / 448.0
+                                                                        + e2 / 2304.0)))
+                wx += (sigma[j] - 1j * gamma[j]) * l * inv * ser
+                continue
             tx = dx / l
             ty = dy / l
             rx = px - ax
@@ -456,8 +477,8 @@ def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, 
             vl = sigma[j] * th + gamma[j] * L
             u += ul * tx - vl * ty
             v += ul * ty + vl * tx
-        out[i, 0] = u / TWO_PI
-        out[i, 1] = v / TWO_PI
+        out[i, 0] = (u + wx.real) / TWO_PI
+        out[i, 1] = (v - wx.imag) / TWO_PI
 
 
 def panels_velocity_far(nodes, sigma, gamma, points, far_radius: float = FAR_RADIUS,
@@ -465,6 +486,8 @@ def panels_velocity_far(nodes, sigma, gamma, points, far_radius: float = FAR_RAD
     """:func:`panels_velocity` with the body's multipole expansion for points beyond
     ``far_radius`` times the body radius (error bound above; measured in tests and
     `biofoil bench`). Serial; the NumPy reference is :func:`panels_velocity_np`."""
+    if not far_radius > 1.0 or order < 1:
+        raise ValueError(f"far_radius must be > 1 and order >= 1, got {far_radius}, {order}")
     if _REFERENCE:
         return panels_velocity_np(nodes, np.asarray(sigma, float), np.asarray(gamma, float),
                                   points)

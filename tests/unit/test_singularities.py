@@ -157,14 +157,15 @@ def test_body_multipole_within_its_error_bound(ratio):
     length = np.hypot(*np.diff(nodes, axis=0).T)
     mono = np.sum(np.abs(sigma - 1j * gamma) * length) / (2 * np.pi)
     r = ratio * R * 1.0001
-    bound = mono * (R / r) ** sg.FAR_ORDER / (r - R) + 1e-14 * np.abs(ref).max()
+    # farther points take fewer terms for the same (R / r)^p as at FAR_RADIUS R
+    bound = mono * (1 / sg.FAR_RADIUS) ** sg.FAR_ORDER / (r - R) + 1e-14 * np.abs(ref).max()
     assert err.max() <= bound
     assert err.max() <= 1e-8 * np.abs(ref).max()
-    # nearer points are summed directly: exact agreement
-    near = zc + 0.9 * sg.FAR_RADIUS * R * np.column_stack([np.cos(ang), np.sin(ang)])
-    np.testing.assert_allclose(sg.panels_velocity_far(nodes, sigma, gamma, near),
-                               sg.panels_velocity_np(nodes, sigma, gamma, near), rtol=1e-12,
-                               atol=1e-13)
+    # nearer points: per-panel expansions beyond PANEL_FAR lengths, exact integrals inside
+    near = np.column_stack([rng.uniform(-0.2, 1.0, 4000), rng.uniform(-0.4, 0.4, 4000)])
+    got = sg.panels_velocity_far(nodes, sigma, gamma, near)
+    ref = sg.panels_velocity_np(nodes, sigma, gamma, near)
+    assert np.abs(got - ref).max() <= 1e-9 * np.abs(ref).max()
 
 
 def test_compiled_body_matrices_match_reference():
