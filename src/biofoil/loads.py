@@ -1,5 +1,5 @@
 """Unsteady Bernoulli pressure on a moving body (the paper's Eq. 5) and loads by pressure
-integration. Core module (numpy only).
+integration. Core module (numpy + numba).
 
 Inertial frame, fluid at rest at infinity. At a surface point moving with velocity V_s (rigid
 motion plus deformation), with total flow velocity Q and potential phi followed along the
@@ -14,6 +14,7 @@ the potential at the same control point over the last three steps (paper, after 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def dphi_dt(phi_hist: list[np.ndarray], dt: float) -> np.ndarray:
@@ -47,3 +48,27 @@ def integrate_loads(cp: np.ndarray, normal: np.ndarray, length: np.ndarray, mid:
     r = mid - moment_point
     return float(f[:, 0].sum()), float(f[:, 1].sum()), float(np.sum(r[:, 0] * f[:, 1]
                                                                      - r[:, 1] * f[:, 0]))
+
+
+@njit(cache=True, error_model="numpy")
+def pressure_and_loads(q, v_surface, dphidt, u_ref, normal, length, mid, mx, my):
+    """:func:`pressure_coefficient` then :func:`integrate_loads` about (mx, my) in one pass
+    (the same formulas, Eq. 5 and F = -sum Cp n l); returns (cp, fx, fy, m)."""
+    n = q.shape[0]
+    cp = np.empty(n)
+    fx = 0.0
+    fy = 0.0
+    m = 0.0
+    u2 = u_ref * u_ref
+    for i in range(n):
+        qx = q[i, 0]
+        qy = q[i, 1]
+        c = (-(qx * qx + qy * qy) + 2.0 * (v_surface[i, 0] * qx + v_surface[i, 1] * qy)
+             - 2.0 * dphidt[i]) / u2
+        cp[i] = c
+        f0 = -c * length[i] * normal[i, 0]
+        f1 = -c * length[i] * normal[i, 1]
+        fx += f0
+        fy += f1
+        m += (mid[i, 0] - mx) * f1 - (mid[i, 1] - my) * f0
+    return cp, fx, fy, m

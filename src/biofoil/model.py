@@ -21,7 +21,7 @@ import numpy as np
 from . import singularities, wakepanel
 from .geometry import Panels
 from .kinematics import Pose
-from .loads import dphi_dt, integrate_loads, pressure_coefficient
+from .loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
 from .panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
 from .wake import Wake, amalgamate, keep_out_of_body, shed_and_convect
 
@@ -137,10 +137,15 @@ class UnsteadyFlow:
                             self.gamma_bound, self.dt, self.core, guess, self.lifting,
                             self.tol, self.max_iter, self.wake_fallback)
         self._phi_hist = (self._phi_hist + [sol.phi])[-3:]
-        cp = pressure_coefficient(sol.q, body.v_cp, dphi_dt(self._phi_hist, self.dt), self.u_ref)
         pan = body.panels
-        fx, fy, m = integrate_loads(cp, pan.normal, pan.length, pan.mid,
-                                    np.array([pose.x, pose.y]))
+        dpdt = dphi_dt(self._phi_hist, self.dt)
+        if singularities._REFERENCE:
+            cp = pressure_coefficient(sol.q, body.v_cp, dpdt, self.u_ref)
+            fx, fy, m = integrate_loads(cp, pan.normal, pan.length, pan.mid,
+                                        np.array([pose.x, pose.y]))
+        else:
+            cp, fx, fy, m = pressure_and_loads(sol.q, body.v_cp, dpdt, self.u_ref, pan.normal,
+                                               pan.length, pan.mid, pose.x, pose.y)
         qref = 0.5 * self.rho * self.u_ref**2
         res = StepResult(t, pose, pan, body.v_cp, sol, cp, qref * fx, qref * fy, qref * m,
                          self.wake.circulation + sol.wake_panel_circulation)

@@ -91,8 +91,7 @@ def keep_out_of_body(wake: Wake, panels: Panels, margin: float) -> tuple[Wake, i
     if wake.m == 0:
         return wake, 0
     nodes = panels.nodes
-    lo, hi = nodes.min(axis=0), nodes.max(axis=0)
-    cand = np.nonzero(np.all((wake.pos >= lo) & (wake.pos <= hi), axis=1))[0]
+    cand = _in_bounding_box(np.ascontiguousarray(wake.pos), nodes)
     if len(cand) == 0:
         return wake, 0
     p = wake.pos[cand]
@@ -116,6 +115,25 @@ def keep_out_of_body(wake: Wake, panels: Panels, margin: float) -> tuple[Wake, i
     new = wake.pos.copy()
     new[cand[inside]] = proj[k, j] + margin * panels.normal[j]
     return Wake(new, wake.gamma, wake.beta), int(inside.sum())
+
+
+@njit(cache=True, error_model="numpy")
+def _in_bounding_box(pos, nodes):
+    """Indices of the points inside the nodes' axis-aligned bounding box (closed)."""
+    lox = hix = nodes[0, 0]
+    loy = hiy = nodes[0, 1]
+    for k in range(1, nodes.shape[0]):
+        lox = min(lox, nodes[k, 0])
+        hix = max(hix, nodes[k, 0])
+        loy = min(loy, nodes[k, 1])
+        hiy = max(hiy, nodes[k, 1])
+    out = np.empty(pos.shape[0], dtype=np.int64)
+    n = 0
+    for i in range(pos.shape[0]):
+        if lox <= pos[i, 0] <= hix and loy <= pos[i, 1] <= hiy:
+            out[n] = i
+            n += 1
+    return out[:n]
 
 
 def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.ndarray:
