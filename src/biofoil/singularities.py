@@ -211,7 +211,11 @@ def _blob_velocity_kernel(sx, sy, strength, core2, tx, ty, ou, ov):
         for j in range(m):
             dx = xi - sx[j]
             dy = yi - sy[j]
-            w = strength[j] / (dx * dx + dy * dy + core2)
+            d = dx * dx + dy * dy + core2
+            # 1/d: a single-precision divide (twice the double rate) refined by one Newton
+            # step, y (2 - d y), to a relative error ~1e-14 (the kernel is divide-bound)
+            y = np.float64(np.float32(1.0) / np.float32(d))
+            w = strength[j] * (y * (2.0 - d * y))
             u -= w * dy
             v += w * dx
         ou[i] = u / (2.0 * math.pi)
