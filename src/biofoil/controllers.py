@@ -148,7 +148,7 @@ def _check_options(cls, opts: dict, key: str) -> None:
 @dataclass
 class LosPid:
     """Lookahead-based line-of-sight guidance with a PID course loop (Fossen 2011, Handbook
-    of Marine Craft Hydrodynamics and Motion Control, Sec. 10.3.2 and 12.2).
+    of Marine Craft Hydrodynamics and Motion Control, Ch. 10 LOS steering, Ch. 12 PID).
 
     Guidance: chi_d = chi_p + atan(-e / Delta), with chi_p the path tangent angle, e the
     cross-track error (positive to the left of the path) and Delta = ``delta_c`` chords.
