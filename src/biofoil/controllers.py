@@ -192,10 +192,14 @@ class LosPid:
         return cls(**gains)
 
     def reset(self) -> None:
+        """Zero the integral (chi~ integrated over time [rad s]) and the clock."""
         self.integral = 0.0     # int chi~ dt [rad s]
         self._t_prev: float | None = None
 
     def act(self, obs: dict) -> float:
+        """theta_TE command [rad] for an observation (the keys of
+        :func:`biofoil.navigation.observation`; uses chord, speed, cross_track, path_angle,
+        course, omega, s, t, sampling_s and path or curvature)."""
         c = obs["chord"]
         V = max(obs["speed"], 1e-6)
         e, chi_p = obs["cross_track"], obs["path_angle"]
@@ -328,6 +332,7 @@ class Mpc:
         return cls(m, **gains)
 
     def reset(self) -> None:
+        """Zero the disturbance estimate and forget the last prediction."""
         self.bias = np.zeros(6)
         self._last: tuple | None = None   # (x, theta, V, prediction of the first step)
 
@@ -383,6 +388,8 @@ class Mpc:
         return cmds
 
     def act(self, obs: dict) -> float:
+        """theta_TE command [rad]: u_1 of the best sequence (see the class docstring) for an
+        observation of :func:`biofoil.navigation.observation` (it needs ``path``)."""
         c, V = obs["chord"], max(obs["speed"], 1e-6)
         dt2 = self.model.dt2
         per = max(1, int(round(obs["sampling_s"] / dt2)))

@@ -136,10 +136,12 @@ def load(path: str | Path) -> ForwardModel:
 
 
 def shipped_model_path() -> Path:
+    """biofoil/data/forward_model.json."""
     return Path(__file__).resolve().parent / "data" / "forward_model.json"
 
 
 def shipped_table_path() -> Path:
+    """biofoil/data/forward_cases.csv, the table the shipped model was trained on."""
     return Path(__file__).resolve().parent / "data" / "forward_cases.csv"
 
 
