@@ -116,7 +116,9 @@ def test_kill_and_resume(tmp_path):
         time.sleep(0.05)
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
-    done_before = {f.name: f.stat().st_mtime_ns for f in cases_dir.glob("*.json")}
+    # a temporary of the atomic write may be caught by the kill: not a finished case
+    done_before = {f.name: f.stat().st_mtime_ns for f in cases_dir.glob("*.json")
+                   if not f.name.startswith(".tmp-")}
     assert 0 < len(done_before) < 12
     st = json.loads(subprocess.run([sys.executable, "-m", "biofoil.cli", "sweep", "--status",
                                     str(out)], capture_output=True, text=True).stdout)

@@ -183,6 +183,8 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
     out_dir = Path(out_dir)
     rdir = out_dir / "runs"
     rdir.mkdir(parents=True, exist_ok=True)
+    for stale in rdir.glob(".tmp-*"):  # temporaries of a killed run's atomic writes
+        stale.unlink(missing_ok=True)
     todo = [r for r in runs if (rec := read_case_file(rdir / f"{r.run_id}.json")) is None
             or rec.get("status") != "ok"]
     n0 = len(runs) - len(todo)

@@ -327,6 +327,9 @@ def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: in
                              "use another output directory")
     else:
         _write_json_atomic(meta_path, meta)
+    # half-written case files of a killed run (the atomic write's temporaries) are stale
+    for stale in (out_dir / "cases").glob(".tmp-*"):
+        stale.unlink(missing_ok=True)
     todo = []
     for cid, c in p.canonical.items():
         rec = read_case_file(case_path(out_dir, cid))
