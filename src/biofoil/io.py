@@ -132,6 +132,27 @@ def _vehicle_variables(ds, rec) -> None:
                                       "long_name": "time of the snapshot"})
 
 
+def write_text_atomic(path: str | Path, text: str, suffix: str = "", fsync: bool = False) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename
+    (mode 0644), so that a crash never leaves a half-written file under the final name;
+    ``fsync`` also flushes it to disk before the rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=suffix, dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            if fsync:
+                fh.flush()
+                os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
 def write_atomic_netcdf(ds, path: str | Path) -> Path:
     """Write ``ds`` to ``path`` through a temporary file in the same folder and a rename, so
     that a crash never leaves a half-written file under the final name."""

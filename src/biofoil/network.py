@@ -64,12 +64,9 @@ class Network:
                 "y_mean": self.y_mean, "y_std": self.y_std, "meta": self.meta}
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".tmp-{path.name}")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1))
-        tmp.replace(path)
-        return path
+        from .io import write_text_atomic
+
+        return write_text_atomic(path, json.dumps(self.to_dict(), indent=1), suffix=".json")
 
 
 def load(path: str | Path) -> Network:

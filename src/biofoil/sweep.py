@@ -26,7 +26,6 @@ import hashlib
 import json
 import os
 import signal
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -205,18 +204,10 @@ def _checksum(payload: dict) -> str:
 
 def write_case_file(path: Path, rec: dict) -> None:
     """Atomic write (temporary file in the same folder, fsync, rename) with a checksum."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    from .io import write_text_atomic
+
     payload = {"record": rec, "sha256": _checksum(rec)}
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(payload, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    write_text_atomic(path, json.dumps(payload), suffix=".json", fsync=True)
 
 
 def read_case_file(path: Path) -> dict | None:
@@ -385,14 +376,9 @@ def _run_dask(todo, spec, out_dir, scheduler, progress, n0, n):
 
 
 def _write_json_atomic(path: Path, obj) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=1)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    from .io import write_text_atomic
+
+    write_text_atomic(path, json.dumps(obj, indent=1), suffix=".json")
 
 
 COLUMNS = ["case_id", "theta_te_prev_deg", "theta_te_deg", "theta_te_next_deg", "speed",
