@@ -115,6 +115,27 @@ def panels_velocity_np(nodes, sigma, gamma, points):
     return np.einsum("pnk,n->pk", us, sigma) + np.einsum("pnk,n->pk", uv, gamma)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def panel_uv(px, py, ax, ay, bx, by, sigma, gamma):
+    """2 pi times the velocity at (px, py) of the straight panel a -> b with uniform source
+    density ``sigma`` and vortex density ``gamma`` (the formulas of the module docstring)."""
+    dx = bx - ax
+    dy = by - ay
+    l = math.sqrt(dx * dx + dy * dy)
+    tx = dx / l
+    ty = dy / l
+    rx = px - ax
+    ry = py - ay
+    x = rx * tx + ry * ty
+    y = -rx * ty + ry * tx
+    xm = x - l
+    L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y))
+    th = math.atan2(y * l, x * xm + y * y)
+    ul = sigma * L - gamma * th
+    vl = sigma * th + gamma * L
+    return ul * tx - vl * ty, ul * ty + vl * tx
+
+
 def _panels_velocity_kernel(nodes, sigma, gamma, points, out):
     n = nodes.shape[0] - 1
     p = points.shape[0]
@@ -124,26 +145,10 @@ def _panels_velocity_kernel(nodes, sigma, gamma, points, out):
         u = 0.0
         v = 0.0
         for j in range(n):
-            ax = nodes[j, 0]
-            ay = nodes[j, 1]
-            dx = nodes[j + 1, 0] - ax
-            dy = nodes[j + 1, 1] - ay
-            l = math.sqrt(dx * dx + dy * dy)
-            tx = dx / l
-            ty = dy / l
-            rx = px - ax
-            ry = py - ay
-            x = rx * tx + ry * ty
-            y = -rx * ty + ry * tx
-            r1sq = x * x + y * y
-            xm = x - l
-            r2sq = xm * xm + y * y
-            L = 0.5 * math.log(r1sq / r2sq)
-            th = math.atan2(y * l, x * xm + y * y)
-            ul = sigma[j] * L - gamma[j] * th
-            vl = sigma[j] * th + gamma[j] * L
-            u += ul * tx - vl * ty
-            v += ul * ty + vl * tx
+            du, dv = panel_uv(px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0],
+                              nodes[j + 1, 1], sigma[j], gamma[j])
+            u += du
+            v += dv
         out[i, 0] = u / (2.0 * math.pi)
         out[i, 1] = v / (2.0 * math.pi)
 
@@ -468,19 +473,10 @@ def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, 
                                                                         + e2 / 2304.0)))
                 wx += (sigma[j] - 1j * gamma[j]) * l * inv * ser
                 continue
-            tx = dx / l
-            ty = dy / l
-            rx = px - ax
-            ry = py - ay
-            x = rx * tx + ry * ty
-            y = -rx * ty + ry * tx
-            xm = x - l
-            L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y))
-            th = math.atan2(y * l, x * xm + y * y)
-            ul = sigma[j] * L - gamma[j] * th
-            vl = sigma[j] * th + gamma[j] * L
-            u += ul * tx - vl * ty
-            v += ul * ty + vl * tx
+            du, dv = panel_uv(px, py, ax, ay, nodes[j + 1, 0], nodes[j + 1, 1], sigma[j],
+                              gamma[j])
+            u += du
+            v += dv
         out[i, 0] = (u + wx.real) / TWO_PI
         out[i, 1] = (v - wx.imag) / TWO_PI
 

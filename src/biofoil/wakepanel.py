@@ -29,6 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .singularities import panel_uv
+
 TWO_PI = 2.0 * math.pi
 
 # status codes of :func:`iterate`
@@ -129,24 +131,10 @@ def _velocity_at(px, py, nodes, sigma, gamma, sx, sy, sg, core2):
     u = 0.0
     v = 0.0
     for j in range(n):
-        ax = nodes[j, 0]
-        ay = nodes[j, 1]
-        dx = nodes[j + 1, 0] - ax
-        dy = nodes[j + 1, 1] - ay
-        l = math.sqrt(dx * dx + dy * dy)
-        tx = dx / l
-        ty = dy / l
-        rx = px - ax
-        ry = py - ay
-        x = rx * tx + ry * ty
-        y = -rx * ty + ry * tx
-        xm = x - l
-        L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y))
-        th = math.atan2(y * l, x * xm + y * y)
-        ul = sigma[j] * L - gamma * th
-        vl = sigma[j] * th + gamma * L
-        u += ul * tx - vl * ty
-        v += ul * ty + vl * tx
+        du, dv = panel_uv(px, py, nodes[j, 0], nodes[j, 1], nodes[j + 1, 0], nodes[j + 1, 1],
+                          sigma[j], gamma)
+        u += du
+        v += dv
     u /= TWO_PI
     v /= TWO_PI
     bu = 0.0
