@@ -116,6 +116,19 @@ def panels_velocity_np(nodes, sigma, gamma, points):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def panel_log_angle(px, py, ax, ay, tx, ty, l):
+    """(L, Theta) of the module docstring at (px, py) for the panel from (ax, ay) along the
+    unit tangent (tx, ty), of length l."""
+    rx = px - ax
+    ry = py - ay
+    x = rx * tx + ry * ty
+    y = -rx * ty + ry * tx
+    xm = x - l
+    return (0.5 * math.log((x * x + y * y) / (xm * xm + y * y)),
+            math.atan2(y * l, x * xm + y * y))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def panel_uv(px, py, ax, ay, bx, by, sigma, gamma):
     """2 pi times the velocity at (px, py) of the straight panel a -> b with uniform source
     density ``sigma`` and vortex density ``gamma`` (the formulas of the module docstring)."""
@@ -124,13 +137,7 @@ def panel_uv(px, py, ax, ay, bx, by, sigma, gamma):
     l = math.sqrt(dx * dx + dy * dy)
     tx = dx / l
     ty = dy / l
-    rx = px - ax
-    ry = py - ay
-    x = rx * tx + ry * ty
-    y = -rx * ty + ry * tx
-    xm = x - l
-    L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y))
-    th = math.atan2(y * l, x * xm + y * y)
+    L, th = panel_log_angle(px, py, ax, ay, tx, ty, l)
     ul = sigma * L - gamma * th
     vl = sigma * th + gamma * L
     return ul * tx - vl * ty, ul * ty + vl * tx
@@ -188,6 +195,21 @@ def panels_velocity(nodes, sigma, gamma, points):
 # --------------------------------------------------------------------------------------------
 # Desingularised point vortices (wake-on-wake, wake-on-body)
 # --------------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def blob_sum(px, py, sx, sy, sg, core2):
+    """2 pi times the velocity at (px, py) of the Krasny blobs (sx, sy, sg), core^2 = core2
+    (serial; the module docstring's formula)."""
+    u = 0.0
+    v = 0.0
+    for j in range(sx.shape[0]):
+        dx = px - sx[j]
+        dy = py - sy[j]
+        w = sg[j] / (dx * dx + dy * dy + core2)
+        u -= w * dy
+        v += w * dx
+    return u, v
+
+
 def blob_velocity_np(src, strength, core, targets):
     """Velocity (P, 2) at ``targets`` from Krasny blobs at ``src`` (M, 2) with circulations
     ``strength`` (M,) and core radius ``core`` [m]. NumPy reference."""
@@ -266,13 +288,9 @@ def _vortex_panel_kernel(ax, ay, bx, by, gamma, points, out):
     tx = dx / l
     ty = dy / l
     for i in range(points.shape[0]):
-        rx = points[i, 0] - ax
-        ry = points[i, 1] - ay
-        x = rx * tx + ry * ty
-        y = -rx * ty + ry * tx
-        xm = x - l
-        L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y)) / TWO_PI
-        th = math.atan2(y * l, x * xm + y * y) / TWO_PI
+        L, th = panel_log_angle(points[i, 0], points[i, 1], ax, ay, tx, ty, l)
+        L /= TWO_PI
+        th /= TWO_PI
         out[i, 0] = gamma * (-th * tx - L * ty)
         out[i, 1] = gamma * (-th * ty + L * tx)
 
@@ -538,13 +556,9 @@ def anchor_potentials(nodes, anchor, path, path_w, glx, glw):
         phi_bound += 0.5 * l * ang / TWO_PI
         # line integral of the panel velocities from A to the centre
         for g in range(path.shape[0]):
-            rx = path[g, 0] - ax
-            ry = path[g, 1] - ay
-            x = rx * tx + ry * ty
-            y = -rx * ty + ry * tx
-            xm = x - l
-            L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y)) / TWO_PI
-            th = math.atan2(y * l, x * xm + y * y) / TWO_PI
+            L, th = panel_log_angle(path[g, 0], path[g, 1], ax, ay, tx, ty, l)
+            L /= TWO_PI
+            th /= TWO_PI
             usx = L * tx - th * ty
             usy = L * ty + th * tx
             uvx = -th * tx - L * ty

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .singularities import panel_uv
+from .singularities import blob_sum, panel_log_angle, panel_uv
 
 TWO_PI = 2.0 * math.pi
 
@@ -87,13 +87,9 @@ def kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0, b0, Ft, Vt, 
     ex = math.cos(theta_w)
     ey = math.sin(theta_w)
     for i in range(n):
-        rx = mid[i, 0] - te[0]
-        ry = mid[i, 1] - te[1]
-        x = rx * ex + ry * ey
-        y = -rx * ey + ry * ex
-        xm = x - delta
-        L = 0.5 * math.log((x * x + y * y) / (xm * xm + y * y)) / TWO_PI
-        th = math.atan2(y * delta, x * xm + y * y) / TWO_PI
+        L, th = panel_log_angle(mid[i, 0], mid[i, 1], te[0], te[1], ex, ey, delta)
+        L /= TWO_PI
+        th /= TWO_PI
         # unit vortex panel: u_l = -Theta / 2pi, v_l = L / 2pi (singularities.py)
         ux = -th * ex - L * ey
         uy = -th * ey + L * ex
@@ -135,17 +131,8 @@ def _velocity_at(px, py, nodes, sigma, gamma, sx, sy, sg, core2):
                           sigma[j], gamma)
         u += du
         v += dv
-    u /= TWO_PI
-    v /= TWO_PI
-    bu = 0.0
-    bv = 0.0
-    for j in range(sx.shape[0]):
-        dx = px - sx[j]
-        dy = py - sy[j]
-        w = sg[j] / (dx * dx + dy * dy + core2)
-        bu -= w * dy
-        bv += w * dx
-    return u + bu / TWO_PI, v + bv / TWO_PI
+    bu, bv = blob_sum(px, py, sx, sy, sg, core2)
+    return (u + bu) / TWO_PI, (v + bv) / TWO_PI
 
 
 @njit(cache=True, error_model="numpy")
@@ -230,16 +217,7 @@ def wake_potential(sx, sy, sg, beta_prev, core2, ax, ay, r00, r01, r10, r11, pat
         acc += sg[j] * b
     acc /= TWO_PI
     for g in range(path.shape[0]):
-        px = path[g, 0]
-        py = path[g, 1]
-        u = 0.0
-        v = 0.0
-        for j in range(m):
-            dx = px - sx[j]
-            dy = py - sy[j]
-            w = sg[j] / (dx * dx + dy * dy + core2)
-            u -= w * dy
-            v += w * dx
+        u, v = blob_sum(path[g, 0], path[g, 1], sx, sy, sg, core2)
         acc += (u * path_w[g, 0] + v * path_w[g, 1]) / TWO_PI
     return acc
 
@@ -358,16 +336,7 @@ def control_point_velocities(sx, sy, sg, core2, mid, nrm, tan, v_cp):
     Vt = np.empty(n)
     scale = 1e-300
     for i in range(n):
-        px = mid[i, 0]
-        py = mid[i, 1]
-        u = 0.0
-        v = 0.0
-        for j in range(sx.shape[0]):
-            dx = px - sx[j]
-            dy = py - sy[j]
-            w = sg[j] / (dx * dx + dy * dy + core2)
-            u -= w * dy
-            v += w * dx
+        u, v = blob_sum(mid[i, 0], mid[i, 1], sx, sy, sg, core2)
         u /= TWO_PI
         v /= TWO_PI
         Fn[i] = u * nrm[i, 0] + v * nrm[i, 1]
