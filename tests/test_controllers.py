@@ -198,6 +198,23 @@ def test_mpc_picks_the_command_its_model_says_is_best():
     assert 0 < m2.act(obs) < u
 
 
+def test_mpc_rate_penalty_at_any_sampling_interval():
+    """(u_1 - theta_TE)^2 + (u_2 - u_1)^2 whatever the number of model steps u_1 spans."""
+    path = Path2D([[0.0, 0.0], [-10.0, 0.0]])
+    obs = _obs(path, [0.0, 0.0], te=0.1)
+    m0 = ctl.Mpc(StubModel(), w_heading=0.0, w_rate=0.0, disturbance_gain=0.0)
+    m1 = ctl.Mpc(StubModel(), w_heading=0.0, w_rate=1.0, disturbance_gain=0.0)
+    u1, u2 = np.array([0.2]), np.array([-0.2])
+    for per in (1, 2, 3):
+        cmds = m1._sequences(u1, u2, per)
+        extra = m1.cost(obs, cmds) - m0.cost(obs, cmds)
+        want = ((0.2 - 0.1) ** 2 + (-0.2 - 0.2) ** 2) / m1.max_te**2
+        assert extra[0] == pytest.approx(want, rel=1e-12), per
+    held = m1._sequences(u1, u2, m1.horizon)      # u_1 over the whole horizon: no u_2
+    assert (m1.cost(obs, held) - m0.cost(obs, held))[0] == pytest.approx(
+        (0.2 - 0.1) ** 2 / m1.max_te**2, rel=1e-12)
+
+
 def test_mpc_disturbance_estimate():
     # the stub model predicts no lateral motion at u = 0, the "plant" drifts: the bias learns
     path = Path2D([[0.0, 0.0], [-10.0, 0.0]])
@@ -278,6 +295,31 @@ def test_tiny_navigation_run(name):
     assert all(np.isfinite(res.commands_deg))
     assert max(abs(c) for c in res.commands_deg) <= 30.0
     assert res.summary(C)["max_error_c"] < 0.1
+
+
+@pytest.mark.parametrize("name", ["paper-nn", "los-pid", "mpc"])
+def test_closed_loop_turns_the_right_way_on_mirrored_arcs(name, user_module):
+    """On an R/c = 4 arc turning toward +y (and its mirror) each controller's first commands
+    take the sign that turns that way, and it ends nearer the path than holding the tail
+    straight; a sign error in any controller fails this."""
+    from biofoil.errormap import arc_points
+
+    pts = arc_points(4.0 * C, 3.0 * C, 0.5 * C)
+    errs = {}
+    for side in (1.0, -1.0):
+        p = pts * np.array([1.0, side])
+        case = parse_case({"waypoints": {"points": p.tolist()},
+                           "navigation": {"controller": name}, "output": {"n_snapshots": 0}})
+        for who in (name, "hold"):
+            ctrl = (ctl.make_controller(name, ctl.ControllerContext.from_case(case))
+                    if who == name else
+                    ctl.make_controller(f"{user_module}:Hold", options={"angle": 0.0}))
+            res = navigate(case, Path2D(p), ctrl, 0.25, 1.0, 1.0)
+            errs[side, who] = res.summary(C)["max_error_c"]
+            if who == name:
+                assert side * np.mean(res.commands_deg[:3]) > 0.5, (side, res.commands_deg)
+    for side in (1.0, -1.0):
+        assert errs[side, name] < 0.5 * errs[side, "hold"], errs
 
 
 def test_non_finite_command_is_refused(user_module):

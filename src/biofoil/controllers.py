@@ -189,6 +189,8 @@ class LosPid:
         for k in ("delta_c", "k_te", "max_te"):
             if not gains[k] > 0:
                 raise ConfigError(f"{key}: los-pid option {k!r} must be > 0 (got {gains[k]!r})")
+        # the anti-windup limit is the one navigate() clips to
+        gains["max_te"] = min(gains["max_te"], ctx.max_te)
         return cls(**gains)
 
     def reset(self) -> None:
@@ -329,6 +331,13 @@ class Mpc:
         gains = load_gains("mpc")
         gains.update(options)
         gains.setdefault("max_te", ctx.max_te)
+        gains["max_te"] = min(gains["max_te"], ctx.max_te)
+        for k in ("w_heading", "w_rate"):
+            if gains.get(k, 0.0) < 0:
+                raise ConfigError(f"{key}: mpc option {k!r} must be >= 0 (got {gains[k]!r})")
+        if not 0.0 <= gains.get("disturbance_gain", 0.0) <= 1.0:
+            raise ConfigError(f"{key}: mpc option 'disturbance_gain' must be in [0, 1] "
+                              f"(got {gains['disturbance_gain']!r})")
         return cls(m, **gains)
 
     def reset(self) -> None:
@@ -376,9 +385,12 @@ class Mpc:
         last = pts[:, -1] - (pts[:, -2] if self.horizon > 1 else obs["x"])
         chi = np.arctan2(last[:, 1], last[:, 0])     # predicted course over the last step
         dpsi = np.remainder(chi - ang.reshape(pts.shape[:2])[:, -1] + np.pi, 2 * np.pi) - np.pi
-        du = np.diff(np.column_stack([np.full(len(cmds), obs["theta_te"]), cmds]), axis=1)
+        # (u_1 - theta_TE)^2 + (u_2 - u_1)^2: u_1 the first command, u_2 the one held after
+        # the first sampling interval (the last; equal to u_1 when that interval spans the
+        # whole horizon)
+        rate = (cmds[:, 0] - obs["theta_te"]) ** 2 + (cmds[:, -1] - cmds[:, 0]) ** 2
         return (np.sum((e / c) ** 2, axis=1) + self.w_heading * dpsi**2
-                + self.w_rate * np.sum(du[:, :2] ** 2, axis=1) / self.max_te**2)
+                + self.w_rate * rate / self.max_te**2)
 
     def _sequences(self, u1: np.ndarray, u2: np.ndarray, per: int) -> np.ndarray:
         a, b = np.meshgrid(u1, u2, indexing="ij")

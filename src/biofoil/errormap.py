@@ -284,8 +284,10 @@ def comparison(rows: list[dict], target_c: float = 0.01, target_min_radius: floa
                               "completed": bool(r["completed"]), "status": r["status"]}
     entries = list(table.values())
     for e in entries:
+        # a run cut off before the end of the path (completed false) is never the best
         ok = {c: e[c]["rms_error_c"] for c in ctrls
-              if c in e and e[c]["status"] == "ok" and e[c]["rms_error_c"] is not None}
+              if c in e and e[c]["status"] == "ok" and e[c]["completed"]
+              and e[c]["rms_error_c"] is not None}
         e["best"] = min(ok, key=ok.get) if ok else None
     others = [c for c in ctrls if c != baseline]
     checks = {}
