@@ -431,3 +431,15 @@ def test_cli_errormap_compares_controllers_and_resumes(tmp_path):
     before = run.stat().st_mtime_ns
     p = _cli(*args)                                   # resumes: nothing is flown again
     assert p.returncode == 0 and run.stat().st_mtime_ns == before
+    # another paper-nn network file: its run is flown again, the los-pid one is kept
+    from biofoil.network import shipped_model_path
+
+    d = json.loads(shipped_model_path().read_text())
+    d["meta"] = {**d.get("meta", {}), "note": "a retrained copy"}
+    other = tmp_path / "other_nn.json"
+    other.write_text(json.dumps(d))
+    nn_run = out / "runs" / "paper-nn_R8_V2.2.json"
+    nn_before = nn_run.stat().st_mtime_ns
+    p = _cli(*args, "--model", other)
+    assert p.returncode == 0, p.stderr
+    assert run.stat().st_mtime_ns == before and nn_run.stat().st_mtime_ns != nn_before

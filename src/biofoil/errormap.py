@@ -86,6 +86,32 @@ def arc_points(radius: float, length: float, spacing: float) -> np.ndarray:
     return np.column_stack([-radius * np.sin(phi), radius * (1.0 - np.cos(phi))])
 
 
+def controller_fingerprint(name: str, model: str | None = None,
+                           forward_model: str | None = None) -> str:
+    """SHA-256 of the files that set a controller's behaviour: the paper network's model file,
+    the tuned gains (data/los_pid.json, data/mpc.json) and the MPC's forward model, or a
+    user controller's module source. A run flown with other files is flown again on resume."""
+    import hashlib
+    import importlib.util
+
+    from . import forward, network
+    from .controllers import gains_path
+
+    if name == "paper-nn":
+        files = [model or network.shipped_model_path()]
+    elif name == "los-pid":
+        files = [gains_path("los-pid")]
+    elif name == "mpc":
+        files = [gains_path("mpc"), forward_model or forward.shipped_model_path()]
+    else:
+        spec = importlib.util.find_spec(name.partition(":")[0]) if ":" in name else None
+        files = [spec.origin] if spec is not None and spec.origin else []
+    h = hashlib.sha256(name.encode())
+    for f in files:
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()
+
+
 def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
             forward_model: str | None = None) -> dict:
     """Fly one arc; the result record (rms/max error [c], completed, ...). ``model`` is the
@@ -170,6 +196,7 @@ def _job(run: ArcRun | CaseRun, path: str, model: str | None, init: bool = False
     except Exception as exc:
         rec = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "failed",
                "error": f"{exc.__class__.__name__}: {exc}"}
+    rec["controller_sha256"] = controller_fingerprint(run.controller, model, forward_model)
     write_case_file(Path(path), rec)
     return {"run_id": rec["run_id"], "status": rec["status"]}
 
@@ -185,8 +212,11 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
     rdir.mkdir(parents=True, exist_ok=True)
     for stale in rdir.glob(".tmp-*"):  # temporaries of a killed run's atomic writes
         stale.unlink(missing_ok=True)
+    prints = {c: controller_fingerprint(c, model, forward_model)
+              for c in {r.controller for r in runs}}
+    # not yet flown, failed, or flown with other gains / models than now
     todo = [r for r in runs if (rec := read_case_file(rdir / f"{r.run_id}.json")) is None
-            or rec.get("status") != "ok"]
+            or rec.get("status") != "ok" or rec.get("controller_sha256") != prints[r.controller]]
     n0 = len(runs) - len(todo)
     if progress:
         progress(n0, len(runs))
