@@ -453,17 +453,24 @@ def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, 
             a[k] += f * (pb - pa) / (k + 1)
             pa *= za
             pb *= zb
-    r_far = far_radius * R
-    log_ratio = math.log(far_radius)
+    # the same bound (R / r)^p as at r_far with p terms: fewer terms farther out; p terms
+    # suffice beyond r2_min[p] = (R far_radius^(order / p))^2
+    r2_min = np.empty(order + 1)
+    for p in range(1, order + 1):
+        r2_min[p] = (R * far_radius ** (order / p)) ** 2
+    r2_far = r2_min[order]
     for i in range(points.shape[0]):
         px = points[i, 0]
         py = points[i, 1]
-        z = px + 1j * py - zc
-        rz = abs(z)
-        if rz >= r_far:
-            # the same bound (R / r)^p as at r_far with p terms: fewer terms farther out
-            p = min(order, int(math.ceil(order * log_ratio / math.log(rz / R))))
-            inv = 1.0 / z
+        zr = px - zc.real
+        zi = py - zc.imag
+        d2 = zr * zr + zi * zi
+        if d2 >= r2_far:
+            p = order
+            while p > 1 and d2 >= r2_min[p - 1]:
+                p -= 1
+            k = 1.0 / d2
+            inv = zr * k - 1j * (zi * k)
             w = a[p - 1]
             for k in range(p - 2, -1, -1):
                 w = w * inv + a[k]
@@ -479,13 +486,17 @@ def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, 
             ay = nodes[j, 1]
             dx = nodes[j + 1, 0] - ax
             dy = nodes[j + 1, 1] - ay
-            l = math.sqrt(dx * dx + dy * dy)
-            zeta = px - ax - 0.5 * dx + 1j * (py - ay - 0.5 * dy)
-            if abs(zeta) >= PANEL_FAR * l:
+            l2 = dx * dx + dy * dy
+            zr = px - ax - 0.5 * dx
+            zi = py - ay - 0.5 * dy
+            d2 = zr * zr + zi * zi
+            if d2 >= PANEL_FAR * PANEL_FAR * l2:
                 # this panel's own expansion about its centre (odd moments vanish):
                 # int ds / (zeta - s e) = l/zeta + e^2 l^3 / (12 zeta^3) + e^4 l^5 / (80 zeta^5)
                 #   + e^6 l^7 / (448 zeta^7) + e^8 l^9 / (2304 zeta^9), e = (dx + i dy) / l
-                inv = 1.0 / zeta
+                k = 1.0 / d2
+                inv = zr * k - 1j * (zi * k)
+                l = math.sqrt(l2)
                 e2 = (dx + 1j * dy) * (dx + 1j * dy) * inv * inv
                 ser = 1.0 + e2 * (1.0 / 12.0 + e2 * (1.0 / 80.0 + e2 * (1.0 / 448.0
                                                                         + e2 / 2304.0)))
