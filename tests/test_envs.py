@@ -181,3 +181,19 @@ def test_lazy_export():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=60)
     assert p.stdout.split() == ["False", "True"], p.stderr
+
+
+def test_lost_vehicle_terminates_with_the_penalty():
+    env = WaypointEnv(TINY, path=STRAIGHT, control_interval_s=0.05, speed_c=1.5,
+                      max_error_c=1e-3, diverge_penalty=7.0)
+    env.reset(seed=0)
+    total_steps = 0
+    while True:
+        _, r, term, trunc, info = env.step(np.array([1.0]))   # full deflection: leaves the line
+        total_steps += 1
+        if term or trunc:
+            break
+    assert term and not trunc and info["lost"] and not info["completed"]
+    assert info["error_c"] > 1e-3 and r < -7.0
+    with pytest.raises(ConfigError, match="max_error_c"):
+        WaypointEnv(TINY, path=STRAIGHT, max_error_c=-1.0)

@@ -47,8 +47,9 @@ Reward per control interval [t0, t1], with e and theta_TE taken at its end:
 length, or within half a chord of it and the centre of mass within half a chord of the end
 point; checked every solver step, so the last interval may be shorter) or when the solver
 diverges (``SimulationDiverged``: reward -diverge_penalty, info["diverged"] True, info["cause"]
-the message, the observation the last finite one). Truncated at max_time_s (default 1.5 path
-length / initial speed).
+the message, the observation the last finite one), or, with ``max_error_c``, once the path
+error exceeds it (reward less diverge_penalty, info["lost"] True). Truncated at max_time_s
+(default 1.5 path length / initial speed).
 """
 
 from __future__ import annotations
@@ -143,7 +144,9 @@ class WaypointEnv(gym.Env):
     range drawn uniformly at each reset; default: the case's initial speed when a case is
     given, else (1.2, 2.2), the error map's range. path_length_c, radius_c: ranges of the
     random families, in chords. rate_weight: weight of the rate penalty; diverge_penalty: the
-    reward on divergence; max_time_s [s]: truncation time (default 1.5 L / V).
+    reward on divergence; max_time_s [s]: truncation time (default 1.5 L / V). max_error_c
+    [chords]: terminate as lost (the reward less diverge_penalty, info["lost"] True) once the
+    path error exceeds it (None: never).
     render_mode "rgb_array": ``render()`` returns an (H, W, 3) uint8 frame, H, W = render_size.
     """
 
@@ -154,7 +157,7 @@ class WaypointEnv(gym.Env):
                  path_family: str | Sequence[str] = PATH_FAMILIES,
                  path_length_c=(8.0, 20.0), radius_c=(3.0, 32.0), rate_weight: float = 0.1,
                  diverge_penalty: float = 50.0, max_time_s: float | None = None,
-                 ramp: str = "interval",
+                 ramp: str = "interval", max_error_c: float | None = None,
                  render_mode: str | None = None, render_size: tuple[int, int] = (480, 480)):
         given = case is not None
         if case is None:
@@ -210,6 +213,12 @@ class WaypointEnv(gym.Env):
         if max_time_s is None and nav is not None:
             max_time_s = nav.max_time_s
         self.rate_weight, self.diverge_penalty = float(rate_weight), float(diverge_penalty)
+        if max_error_c is not None and not (isinstance(max_error_c, int | float)
+                                            and not isinstance(max_error_c, bool)
+                                            and math.isfinite(max_error_c) and max_error_c > 0):
+            raise ConfigError(f"WaypointEnv: max_error_c: expected a positive number or None, "
+                              f"got {max_error_c!r}")
+        self.max_error_c = None if max_error_c is None else float(max_error_c)
         if ramp not in RAMPS:
             raise ConfigError(f"WaypointEnv: ramp: expected one of {RAMPS}, got {ramp!r}")
         self.ramp = ramp
@@ -263,7 +272,7 @@ class WaypointEnv(gym.Env):
         self._s_hint = path.project(self._xy())[0]
         self._rate = 0.0
         self._done = False
-        self._diverged, self._cause, self._completed = False, "", False
+        self._diverged, self._cause, self._completed, self._lost = False, "", False, False
         self._traj = [self._xy()]
         self._target = self._xy()
         sw.schedule = type(sw.schedule)((sw.t,), (sw.theta_te(),))
@@ -309,7 +318,11 @@ class WaypointEnv(gym.Env):
         self._obs = obs = self._observe()
         reward = (-abs(self._e) / c
                   - self.rate_weight * min(abs(self._rate) / self.max_rate, 1.0))
-        terminated = self._completed
+        self._lost = (self.max_error_c is not None and not self._completed
+                      and abs(self._e) / c > self.max_error_c)
+        if self._lost:
+            reward -= self.diverge_penalty
+        terminated = self._completed or self._lost
         truncated = (not terminated) and sw.t >= self._t_max - 1e-9
         self._done = terminated or truncated
         return obs.copy(), float(reward), terminated, truncated, self._info()
@@ -358,6 +371,7 @@ class WaypointEnv(gym.Env):
                 "path_length_c": float(self.path.length / c),
                 "theta_te_deg": float(math.degrees(sw.theta_te())),
                 "completed": bool(self._completed), "diverged": bool(self._diverged),
+                "lost": bool(getattr(self, "_lost", False)),
                 "cause": self._cause}
 
     # ----------------------------------------------------------------------------------------
