@@ -19,14 +19,16 @@ Coupling schemes (named, swappable; REFERENCES.md section 5):
   pressure's dphi/dt used (loads.dphi_dt), so M_a D[U]_n cancels the lagged added-mass force
   inside F_n and the new acceleration carries the full added mass.
 
-Core module: numpy only.
+Core module: numpy + numba.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .geometry import Panels
 from .kinematics import Pose
@@ -80,6 +82,17 @@ def step_added_mass(state: RigidState, body: RigidBody, force: np.ndarray, momen
     """Added-mass coupling in body axes (module docstring). ``ma_body`` is the added mass
     (3, 3) of the whole span about the centre of mass, ``dU`` the pressure's backward
     difference of the body-axis velocities."""
+    x, y, th, u, v, om = _added_mass_step(state.x, state.y, state.theta, state.u, state.v,
+                                          state.omega, body.mass, body.inertia,
+                                          float(force[0]), float(force[1]), float(moment), dt,
+                                          np.ascontiguousarray(ma_body, dtype=float),
+                                          np.ascontiguousarray(dU, dtype=float))
+    return RigidState(x, y, th, u, v, om)
+
+
+def step_added_mass_np(state: RigidState, body: RigidBody, force: np.ndarray, moment: float,
+                       dt: float, ma_body: np.ndarray, dU: np.ndarray, **_) -> RigidState:
+    """NumPy reference of :func:`step_added_mass` (the same equations with LAPACK)."""
     c, s = np.cos(state.theta), np.sin(state.theta)
     Ub = state.body_velocity()
     Fb = np.array([c * force[0] + s * force[1], -s * force[0] + c * force[1], moment])
@@ -93,6 +106,57 @@ def step_added_mass(state: RigidState, body: RigidBody, force: np.ndarray, momen
     u = c1 * U1[0] - s1 * U1[1]
     v = s1 * U1[0] + c1 * U1[1]
     return RigidState(state.x + dt * u, state.y + dt * v, th, u, v, U1[2])
+
+
+@njit(cache=True, error_model="numpy")
+def _added_mass_step(x, y, theta, u, v, omega, m, inertia, fx, fy, moment, dt, ma, dU):
+    """step_added_mass in one pass: body-axis velocities and loads, the 3 x 3 system
+    (M_b + M_a) dU/dt = F_b + M_a D[U] + gyroscopic terms by Gaussian elimination with partial
+    pivoting, then Euler on the velocities and the pose."""
+    c = math.cos(theta)
+    s = math.sin(theta)
+    ub = c * u + s * v
+    vb = -s * u + c * v
+    A = ma.copy()
+    A[0, 0] += m
+    A[1, 1] += m
+    A[2, 2] += inertia
+    b = np.empty(3)
+    b[0] = c * fx + s * fy + m * vb * omega
+    b[1] = -s * fx + c * fy - m * ub * omega
+    b[2] = moment
+    for i in range(3):
+        for k in range(3):
+            b[i] += ma[i, k] * dU[k]
+    for k in range(3):
+        p = k
+        for i in range(k + 1, 3):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if p != k:
+            for j in range(3):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            b[k], b[p] = b[p], b[k]
+        for i in range(k + 1, 3):
+            f = A[i, k] / A[k, k]
+            for j in range(k, 3):
+                A[i, j] -= f * A[k, j]
+            b[i] -= f * b[k]
+    a = np.empty(3)
+    for k in range(2, -1, -1):
+        acc = b[k]
+        for j in range(k + 1, 3):
+            acc -= A[k, j] * a[j]
+        a[k] = acc / A[k, k]
+    u1 = ub + dt * a[0]
+    v1 = vb + dt * a[1]
+    om1 = omega + dt * a[2]
+    th = theta + dt * om1
+    c1 = math.cos(th)
+    s1 = math.sin(th)
+    un = c1 * u1 - s1 * v1
+    vn = s1 * u1 + c1 * v1
+    return x + dt * un, y + dt * vn, th, un, vn, om1
 
 
 COUPLINGS = {"explicit": step_explicit, "added-mass": step_added_mass}

@@ -141,6 +141,17 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.nd
     *Vortex Dynamics*, 1992, section 3.2): rho (sum_j Gamma_j (y_j, -x_j) over the wake panel
     and the shed vortices + closed-surface integral of x cross (n cross q) with q the exterior
     velocity and n the body's outward normal). Checked against M_a U for potential flow."""
+    from . import singularities
+
+    if not singularities._REFERENCE:
+        if sol.delta > 0.0:
+            a, b = sol.wake_panel
+            wm, wg = 0.5 * (a + b), sol.wake_panel_circulation
+        else:
+            wm, wg = np.zeros(2), 0.0
+        px, py = _impulse_kernel(panels.normal, sol.q, panels.mid, panels.length,
+                                 np.ascontiguousarray(wake.pos), wake.gamma, wm[0], wm[1], wg)
+        return rho * np.array([px, py])
     nq = panels.normal[:, 0] * sol.q[:, 1] - panels.normal[:, 1] * sol.q[:, 0]
     p = np.array([np.sum(panels.mid[:, 1] * nq * panels.length),
                   -np.sum(panels.mid[:, 0] * nq * panels.length)])
@@ -151,6 +162,21 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.nd
         m = 0.5 * (a + b)
         p += sol.wake_panel_circulation * np.array([m[1], -m[0]])
     return rho * p
+
+
+@njit(cache=True, error_model="numpy")
+def _impulse_kernel(normal, q, mid, length, pos, gamma, wmx, wmy, wg):
+    """fluid_impulse / rho in one pass (the same sums)."""
+    px = 0.0
+    py = 0.0
+    for i in range(normal.shape[0]):
+        nq = (normal[i, 0] * q[i, 1] - normal[i, 1] * q[i, 0]) * length[i]
+        px += mid[i, 1] * nq
+        py -= mid[i, 0] * nq
+    for j in range(gamma.shape[0]):
+        px += gamma[j] * pos[j, 1]
+        py -= gamma[j] * pos[j, 0]
+    return px + wg * wmy, py - wg * wmx
 
 
 def amalgamate(wake: Wake, center: np.ndarray, d_far: float, frac: float,

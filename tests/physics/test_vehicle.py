@@ -222,8 +222,8 @@ def test_compiled_step_matches_numpy_reference():
         b = _free(sched, t_end=0.15).arrays()
     for k in ("x", "y", "theta"):
         assert np.abs(a[k] - b[k]).max() < 1e-9 * C
-    for k in ("fx", "fy", "moment"):
-        assert np.abs(a[k] - b[k]).max() <= 1e-6 * np.abs(b[k]).max()
+    for k in ("fx", "fy", "moment", "impulse_x", "impulse_y"):
+        assert np.abs(a[k] - b[k]).max() <= 1e-6 * np.abs(b[k]).max(), k
 
 
 @pytest.mark.parametrize("deg", [0.0, 7.5, -30.0])
@@ -231,3 +231,20 @@ def test_compiled_skin_matches_numpy_reference(deg):
     vb = VertebraBody(n_panels=40)
     th = np.radians(deg)
     np.testing.assert_allclose(vb._contour(th), vb._contour_np(th), rtol=0, atol=1e-15)
+
+
+def test_compiled_added_mass_step_matches_numpy_reference():
+    from biofoil.dynamics import step_added_mass, step_added_mass_np
+
+    rng = np.random.default_rng(5)
+    body = RigidBody(10.0, 0.5)
+    for _ in range(20):
+        st = RigidState(*rng.normal(size=6))
+        q = rng.normal(size=(3, 3))
+        ma = 50.0 * (q @ q.T + np.eye(3))          # symmetric positive definite
+        args = (st, body, rng.normal(size=2) * 20, float(rng.normal()), 0.0025)
+        kw = {"ma_body": ma, "dU": rng.normal(size=3)}
+        a, b = step_added_mass(*args, **kw), step_added_mass_np(*args, **kw)
+        np.testing.assert_allclose([a.x, a.y, a.theta, a.u, a.v, a.omega],
+                                   [b.x, b.y, b.theta, b.u, b.v, b.omega], rtol=1e-12,
+                                   atol=1e-13)
