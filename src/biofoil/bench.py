@@ -207,6 +207,15 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     n_ref = 1000 if quick else 5000
     w_d, end_d, m_d = reference_run(n_ref)
     w_a, end_a, m_a = reference_run(n_ref, approximate=True)
+    # the NumPy reference on the run's first steps (all of it would take many minutes)
+    n_pre = 200 if quick else 500
+    w_pre, _, _ = reference_run(n_pre)
+    from .singularities import reference_kernels
+
+    with reference_kernels():
+        w_pre_np, _, _ = reference_run(n_pre)
+    out["reference_run_prefix"] = {"steps": n_pre, "wall_s": w_pre, "numpy_wall_s": w_pre_np,
+                                   "speedup": w_pre_np / w_pre}
     out["reference_run"] = {"steps": n_ref, "wall_s_direct": w_d, "wall_s_approximate": w_a,
                             "approximation": AMALGAMATION, "vortices_direct": m_d,
                             "vortices_approximate": m_a,
