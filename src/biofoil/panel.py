@@ -448,6 +448,16 @@ def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, v
     integral of the velocity from A to the centre of panel i_le, then Q.t integrated round the
     surface both ways (jump Gamma at the TE). Returns (phi, unwrapped free-vortex angles)."""
     pan = body.panels
+    if not singularities._REFERENCE:
+        # one compiled pass (wakepanel.lifting_potential); the NumPy reference follows
+        return wakepanel.lifting_potential(
+            pan.nodes, mats.i_le, np.ascontiguousarray(body.rot), mats.le_node, mats.anchor,
+            mats.path, mats.path_w, mats.phi_src, float(mats.phi_bound), sigma, float(gamma),
+            Qt, pan.length, np.ascontiguousarray(vortex_pos[:, 0]),
+            np.ascontiguousarray(vortex_pos[:, 1]),
+            np.ascontiguousarray(vortex_gamma, dtype=float),
+            np.ascontiguousarray(vortex_beta, dtype=float), core * core, te, float(delta),
+            float(theta_w), float(gamma_w), _GL_X, _GL_W)
     X0 = pan.nodes[mats.i_le] - body.rot @ mats.le_node  # inertial origin of the body frame
     anchor = X0 + body.rot @ mats.anchor
     path = X0 + mats.path @ body.rot.T

@@ -345,3 +345,49 @@ def control_point_velocities(sx, sy, sg, core2, mid, nrm, tan, v_cp):
         Vt[i] = v_cp[i, 0] * tan[i, 0] + v_cp[i, 1] * tan[i, 1]
         scale = max(scale, abs(u), abs(v), abs(v_cp[i, 0]), abs(v_cp[i, 1]))
     return Fn, Ft, Vn, Vt, scale
+
+
+@njit(cache=True, error_model="numpy")
+def lifting_potential(nodes, i_le, R, le_node, anchor_b, path_b, path_w_b, phi_src, phi_bound,
+                      sigma, gamma, Qt, length, sx, sy, sg, beta_prev, core2, te, delta,
+                      theta_w, gamma_w, glx, glw):
+    """panel._lifting_potential in one pass: the body-frame anchor, path and weights placed by
+    the rotation R (body -> inertial) about the body-frame origin, the potential at the
+    centre of panel i_le (panel sources and bound vortex, free vortices, wake panel), then the
+    surface integration. Returns (phi, unwrapped free-vortex angles)."""
+    x0 = nodes[i_le, 0] - (R[0, 0] * le_node[0] + R[0, 1] * le_node[1])
+    y0 = nodes[i_le, 1] - (R[1, 0] * le_node[0] + R[1, 1] * le_node[1])
+    ax = x0 + R[0, 0] * anchor_b[0] + R[0, 1] * anchor_b[1]
+    ay = y0 + R[1, 0] * anchor_b[0] + R[1, 1] * anchor_b[1]
+    G = path_b.shape[0]
+    path = np.empty((G, 2))
+    pw = np.empty((G, 2))
+    for g in range(G):
+        path[g, 0] = x0 + R[0, 0] * path_b[g, 0] + R[0, 1] * path_b[g, 1]
+        path[g, 1] = y0 + R[1, 0] * path_b[g, 0] + R[1, 1] * path_b[g, 1]
+        pw[g, 0] = R[0, 0] * path_w_b[g, 0] + R[0, 1] * path_w_b[g, 1]
+        pw[g, 1] = R[1, 0] * path_w_b[g, 0] + R[1, 1] * path_w_b[g, 1]
+    phi_c = gamma * phi_bound
+    for j in range(sigma.shape[0]):
+        phi_c += phi_src[j] * sigma[j]
+    beta = np.empty(sx.shape[0])
+    if sx.shape[0]:
+        phi_c += wake_potential(sx, sy, sg, beta_prev, core2, ax, ay, R[0, 0], R[0, 1],
+                                R[1, 0], R[1, 1], path, pw, beta)
+    if gamma_w != 0.0:
+        ex = math.cos(theta_w)
+        ey = math.sin(theta_w)
+        wx = te[0] + delta * ex
+        wy = te[1] + delta * ey
+        # body-frame components of te - A and w_end - A
+        pa0 = R[0, 0] * (te[0] - ax) + R[1, 0] * (te[1] - ay)
+        pa1 = R[0, 1] * (te[0] - ax) + R[1, 1] * (te[1] - ay)
+        pb0 = R[0, 0] * (wx - ax) + R[1, 0] * (wy - ay)
+        pb1 = R[0, 1] * (wx - ax) + R[1, 1] * (wy - ay)
+        phi_c += gamma_w * segment_angle_integral(pa0, pa1, pb0, pb1, glx, glw) / TWO_PI
+        for g in range(G):
+            L, th = panel_log_angle(path[g, 0], path[g, 1], te[0], te[1], ex, ey, delta)
+            u = gamma_w * (-th * ex - L * ey) / TWO_PI
+            v = gamma_w * (-th * ey + L * ex) / TWO_PI
+            phi_c += u * pw[g, 0] + v * pw[g, 1]
+    return integrate_surface_potential(phi_c, Qt, length, i_le), beta
