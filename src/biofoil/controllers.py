@@ -347,25 +347,9 @@ class Mpc:
 
     # the model's outputs for every candidate, bias added
     def _chain(self, x0: np.ndarray, cmds: np.ndarray) -> np.ndarray:
-        m = self.model
-        x = np.repeat(x0[None, :], len(cmds), axis=0)
-        n, H = cmds.shape
-        pos = np.zeros((n, 2))
-        th = np.zeros(n)
-        scale = np.ones(n)
-        out = np.zeros((n, H, 3))
-        for k in range(H):
-            x[:, 5] = cmds[:, k]
-            y = m.predict(x) + self.bias
-            c, s = np.cos(th), np.sin(th)
-            d = scale[:, None] * y[:, :2]
-            pos += np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
-            th = th + y[:, 2]
-            out[:, k, :2], out[:, k, 2] = pos, th
-            scale = scale * y[:, 3]
-            x = np.column_stack([x[:, 0] * y[:, 3], y[:, 4], y[:, 5], x[:, 4], x[:, 5],
-                                 x[:, 5]])
-        return out
+        from .forward import chain
+
+        return chain(self.model, np.repeat(x0[None, :], len(cmds), axis=0), cmds, self.bias)
 
     def cost(self, obs: dict, cmds: np.ndarray) -> np.ndarray:
         """J of each command sequence (n, horizon) [rad] from the observation."""

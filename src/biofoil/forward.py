@@ -309,10 +309,12 @@ def metrics(model: ForwardModel, X: np.ndarray, Y: np.ndarray) -> dict:
             for j, t in enumerate(TARGETS)} | {"n": int(len(Y))}
 
 
-def chain(model: ForwardModel, x0: np.ndarray, commands: np.ndarray) -> np.ndarray:
+def chain(model: ForwardModel, x0: np.ndarray, commands: np.ndarray,
+          bias: np.ndarray | float = 0.0) -> np.ndarray:
     """Chain the model over commands (n, H) from initial inputs x0 (n, 6): returns (n, H, 3)
     of (x_b, y_b, theta change) [in units of V0 Delta_T2; rad] accumulated in body axes at the
-    start. Step k ramps from the previous command to commands[:, k]."""
+    start. Step k ramps from the previous command to commands[:, k]. ``bias`` (per target) is
+    added to every predicted step (the MPC's disturbance estimate)."""
     x = np.array(x0, dtype=float)
     n, H = commands.shape
     pos = np.zeros((n, 2))
@@ -321,7 +323,7 @@ def chain(model: ForwardModel, x0: np.ndarray, commands: np.ndarray) -> np.ndarr
     out = np.zeros((n, H, 3))
     for k in range(H):
         x[:, 5] = commands[:, k]
-        y = model.predict(x)
+        y = model.predict(x) + bias
         c, s = np.cos(th), np.sin(th)
         d = scale[:, None] * y[:, :2]
         pos += np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]])
