@@ -239,6 +239,31 @@ def unwrap_angles(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     return previous + np.remainder(raw - previous + np.pi, TWO_PI) - np.pi
 
 
+NO_KUTTA_ROOT = "unsteady Kutta condition has no real root (discriminant < 0)"
+
+
+def _not_converged(max_iter: int, res_w: float) -> SolverError:
+    return SolverError(f"wake-panel iteration did not converge in {max_iter} iterations "
+                       f"(last relative change {res_w:.2e})")
+
+
+def _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te, v_te, bis, half_ext, dt,
+                          P) -> tuple[float, float]:
+    """(Delta, theta) when no consistent wake panel exists (violent trailing-edge motion):
+    along the path of the trailing edge through the fluid, the kinematic relative velocity,
+    kept out of the wedge."""
+    wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :])[0] - v_te
+    theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
+    return max(float(np.hypot(*wk)) * dt, 1e-6 * P), theta_w
+
+
+def _kutta_residual(q0, qN, gamma, P, gamma_prev, dt) -> float:
+    """|Eq. 2| relative to its terms, for the relative tangential speeds q0, qN at the two
+    trailing-edge panels."""
+    return abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
+        q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
+
+
 def solve_instant(
     body: BodyInstant,
     mats: BodyMatrices,
@@ -289,28 +314,27 @@ def solve_instant(
         it, res_w, res_k = 0, 0.0, 0.0
         fallback_used = False
     else:
+        e_bis = pan.te_bisector()
+        bis = float(np.arctan2(e_bis[1], e_bis[0]))
         if guess is None:
-            e = pan.te_bisector()
             delta = max(float(np.hypot(*body.v_te)) * dt, 1e-6 * P)
-            theta_w = float(np.arctan2(e[1], e[0]))
+            theta_w = bis
         else:
             delta, theta_w = guess
         # the wake panel may not enter the body: its angle stays in the exterior sector of
         # the trailing-edge wedge, WAKE_MARGIN short of either surface
-        e_bis = pan.te_bisector()
-        bis = float(np.arctan2(e_bis[1], e_bis[0]))
         wedge = float(np.arccos(np.clip(-pan.tangent[-1] @ pan.tangent[0], -1.0, 1.0)))
         half_ext = np.pi - 0.5 * wedge - WAKE_MARGIN
         theta_w = _clamp_to_exterior(theta_w, bis, half_ext)
-        res_w = np.inf
         dref = max(delta, 1e-12)
-        r_old = None
-        relax = 1.0
         if not singularities._REFERENCE:
             return _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta,
                                            gamma_prev, dt, core, delta, theta_w, dref, bis,
                                            half_ext, Vn, Fn, Vt, Ft, vscale, te, tol,
                                            max_iter, fallback)
+        res_w = np.inf
+        r_old = None
+        relax = 1.0
 
         def kutta_pass(delta, theta_w):
             """Eqs. 1-2 for a given wake panel: sigma = sa + gamma sb, q = qa + gamma qb."""
@@ -359,20 +383,13 @@ def solve_instant(
                                                                  half_ext)
         else:
             if not fallback:
-                raise SolverError(
-                    f"wake-panel iteration did not converge in {max_iter} iterations "
-                    f"(last relative change {res_w:.2e})")
-            # no consistent wake panel (violent trailing-edge motion): lay it along the path
-            # of the trailing edge through the fluid, the kinematic relative velocity
-            wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :])[0] - body.v_te
-            theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
-            delta = max(float(np.hypot(*wk)) * dt, 1e-6 * P)
+                raise _not_converged(max_iter, res_w)
+            delta, theta_w = _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te,
+                                                   body.v_te, bis, half_ext, dt, P)
             e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
             fallback_used = True
-        q0 = qa[0] + gamma * qb[0]
-        qN = qa[-1] + gamma * qb[-1]
-        res_k = abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
-            q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
+        res_k = _kutta_residual(qa[0] + gamma * qb[0], qa[-1] + gamma * qb[-1], gamma, P,
+                                gamma_prev, dt)
 
     # ---- velocities on the surface (exterior limit), in inertial components
     Qn = mats.An @ sigma + gamma * mats.Bn + gamma_w * Cn + Fn
@@ -413,28 +430,23 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
         delta, theta_w, dref, bis, half_ext, te, body.v_te, *geo, sx, sy, sg, core * core,
         gamma_prev, P, dt, tol, max_iter, Cn, Ct, c, sigma)
     if status == wakepanel.NO_KUTTA_ROOT:
-        raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
+        raise SolverError(NO_KUTTA_ROOT)
     if status == wakepanel.NON_FINITE:
         raise SolverError("wake-panel iteration produced non-finite values")
     fallback_used = False
     if status == wakepanel.NOT_CONVERGED:
         if not fallback:
-            raise SolverError(
-                f"wake-panel iteration did not converge in {max_iter} iterations "
-                f"(last relative change {res_w:.2e})")
-        wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :])[0] - body.v_te
-        theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
-        delta = max(float(np.hypot(*wk)) * dt, 1e-6 * P)
+            raise _not_converged(max_iter, res_w)
+        delta, theta_w = _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te, body.v_te,
+                                               bis, half_ext, dt, P)
         gamma, gamma_w, ok = wakepanel.kutta_pass(delta, theta_w, te, *geo[1:], gamma_prev,
                                                   P, dt, Cn, Ct, c, sigma)
         if not ok:
-            raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
+            raise SolverError(NO_KUTTA_ROOT)
         fallback_used = True
     Qn, Qt, q = wakepanel.surface_velocity(sigma, gamma, gamma_w, mats.An, mats.At, mats.Bn,
                                            mats.Bt, Cn, Ct, Fn, Ft, pan.normal, pan.tangent)
-    q0, qN = Qt[0] - Vt[0], Qt[-1] - Vt[-1]
-    res_k = abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
-        q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
+    res_k = _kutta_residual(Qt[0] - Vt[0], Qt[-1] - Vt[-1], gamma, P, gamma_prev, dt)
     res_n = float(np.abs(Qn - Vn).max()) / vscale
     phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
                                    vortex_beta, core, te, delta, theta_w, gamma_w)
@@ -517,7 +529,7 @@ def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
     a0 = qa0 * qa0 - qaN * qaN - 2.0 * gamma_prev / dt
     disc = a1 * a1 - 4.0 * a2 * a0
     if disc < 0.0:
-        raise SolverError("unsteady Kutta condition has no real root (discriminant < 0)")
+        raise SolverError(NO_KUTTA_ROOT)
     qq = -0.5 * (a1 + np.copysign(np.sqrt(disc), a1))
     if qq == 0.0:
         return 0.0

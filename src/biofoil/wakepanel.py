@@ -29,9 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .singularities import blob_sum, panel_log_angle, panel_uv
-
-TWO_PI = 2.0 * math.pi
+from .singularities import TWO_PI, blob_sum, panel_log_angle, panel_uv
 
 # status codes of :func:`iterate`
 CONVERGED, NOT_CONVERGED, NON_FINITE, NO_KUTTA_ROOT = 0, 1, 2, 3
