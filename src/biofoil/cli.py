@@ -327,23 +327,14 @@ def plot(netcdf: Path = typer.Argument(..., help="NetCDF written by `biofoil run
                        f"{'free-swimming' if 'theta_te' in ds else 'prescribed motion'}")
     except (OSError, ValueError, KeyError, TypeError) as exc:
         _fail(f"{netcdf}: not a readable NetCDF file ({exc.__class__.__name__}: {exc})")
-    import os
-    import tempfile
-
+    from .io import atomic_path
     from .plotting import plot_run
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=out.suffix or ".png", dir=out.parent)
-    os.close(fd)
     try:  # drawn under a temporary name and renamed: never a half-written figure
-        plot_run(netcdf, Path(tmp))
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
+        with atomic_path(out, out.suffix or ".png") as tmp:
+            plot_run(netcdf, tmp)
     except (OSError, ValueError, KeyError, TypeError) as exc:
         _fail(f"{netcdf}: cannot plot: {exc.__class__.__name__}: {exc}")
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     say.wrote(out)
     say.info(f"wrote {out}")
 

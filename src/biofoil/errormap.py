@@ -278,17 +278,11 @@ CASE_COLUMNS = ["controller", "case", "rms_error_c", "max_error_c", "completed",
 
 
 def _write_tables(out_dir: Path, rows: list[dict], stem: str, cols: list[str]) -> None:
-    import csv
+    from .io import write_csv_atomic, write_text_atomic
 
-    tmp = out_dir / f".tmp-{stem}.csv"
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, out_dir / f"{stem}.csv")
-    tmpj = out_dir / f".tmp-{stem}.json"
-    tmpj.write_text(json.dumps([{k: r[k] for k in cols} for r in rows], indent=1))
-    os.replace(tmpj, out_dir / f"{stem}.json")
+    write_csv_atomic(out_dir / f"{stem}.csv", cols, rows, extrasaction="ignore")
+    write_text_atomic(out_dir / f"{stem}.json",
+                      json.dumps([{k: r[k] for k in cols} for r in rows], indent=1))
 
 
 def _label(r: dict) -> str:
@@ -349,7 +343,8 @@ def _num(v) -> float | None:
 def write_comparison(rows: list[dict], out_dir: Path) -> list[Path]:
     """comparison.csv, comparison.md, comparison.json and comparison.png of a
     multi-controller run (see :func:`comparison`)."""
-    import csv
+    from .io import write_csv_atomic, write_text_atomic
+
 
     out_dir = Path(out_dir)
     comp = comparison(rows)
@@ -366,21 +361,9 @@ def write_comparison(rows: list[dict], out_dir: Path) -> list[Path]:
                 row[f"{c}_{k}"] = e.get(c, {}).get(k, "")
         row["best"] = e["best"] or ""
         flat.append(row)
-    tmp = out_dir / ".tmp-comparison.csv"
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        w.writerows(flat)
-    os.replace(tmp, out_dir / "comparison.csv")
-    files.append(out_dir / "comparison.csv")
-    tmp = out_dir / ".tmp-comparison.json"
-    tmp.write_text(json.dumps(comp, indent=1))
-    os.replace(tmp, out_dir / "comparison.json")
-    files.append(out_dir / "comparison.json")
-    tmp = out_dir / ".tmp-comparison.md"
-    tmp.write_text(comparison_markdown(comp))
-    os.replace(tmp, out_dir / "comparison.md")
-    files.append(out_dir / "comparison.md")
+    files.append(write_csv_atomic(out_dir / "comparison.csv", cols, flat))
+    files.append(write_text_atomic(out_dir / "comparison.json", json.dumps(comp, indent=1)))
+    files.append(write_text_atomic(out_dir / "comparison.md", comparison_markdown(comp)))
     files.append(comparison_plot(comp, out_dir / "comparison.png"))
     return files
 

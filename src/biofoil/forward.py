@@ -229,15 +229,11 @@ def build_table(sweep_dirs: list[str | Path], out_csv: str | Path) -> int:
             seen.add(key)
             rows.append(r)
     out = Path(out_csv)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".tmp-{out.name}")
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=TABLE_COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(float(v)) if isinstance(v, float | np.floating) else v)
-                        for k, v in r.items()})
-    tmp.replace(out)
+    from .io import write_csv_atomic
+
+    write_csv_atomic(out, TABLE_COLUMNS,
+                     ({k: (repr(float(v)) if isinstance(v, float | np.floating) else v)
+                       for k, v in r.items()} for r in rows))
     return len(rows)
 
 

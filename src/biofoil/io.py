@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -132,42 +133,51 @@ def _vehicle_variables(ds, rec) -> None:
                                       "long_name": "time of the snapshot"})
 
 
-def write_text_atomic(path: str | Path, text: str, suffix: str = "", fsync: bool = False) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename
-    (mode 0644), so that a crash never leaves a half-written file under the final name;
-    ``fsync`` also flushes it to disk before the rename."""
+@contextmanager
+def atomic_path(path: str | Path, suffix: str = ""):
+    """A temporary path in ``path``'s folder to write to; on leaving the block without an
+    exception it becomes ``path`` (mode 0644) by one rename, so a crash never leaves a
+    half-written file under the final name. The temporary never outlives the block."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=suffix, dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            if fsync:
-                fh.flush()
-                os.fsync(fh.fileno())
+        yield Path(tmp)
         os.chmod(tmp, 0o644)  # mkstemp creates 0600
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-    return path
+
+
+def write_text_atomic(path: str | Path, text: str, suffix: str = "", fsync: bool = False) -> Path:
+    """Write ``text`` to ``path`` atomically (:func:`atomic_path`); ``fsync`` also flushes it
+    to disk before the rename."""
+    with atomic_path(path, suffix) as tmp, tmp.open("w") as fh:
+        fh.write(text)
+        if fsync:
+            fh.flush()
+            os.fsync(fh.fileno())
+    return Path(path)
+
+
+def write_csv_atomic(path: str | Path, fieldnames, rows, **writer_options) -> Path:
+    """Write dict ``rows`` as CSV with a header atomically (:func:`atomic_path`)."""
+    import csv
+
+    with atomic_path(path, ".csv") as tmp, tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=fieldnames, **writer_options)
+        w.writeheader()
+        w.writerows(rows)
+    return Path(path)
 
 
 def write_atomic_netcdf(ds, path: str | Path) -> Path:
-    """Write ``ds`` to ``path`` through a temporary file in the same folder and a rename, so
-    that a crash never leaves a half-written file under the final name."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".nc", dir=path.parent)
-    os.close(fd)
-    try:
+    """Write ``ds`` to ``path`` as NetCDF (h5netcdf) atomically (:func:`atomic_path`)."""
+    with atomic_path(path, ".nc") as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return Path(path)
 
 
 def summary(rec, status: str = "completed", message: str = "") -> dict:

@@ -388,7 +388,6 @@ COLUMNS = ["case_id", "theta_te_prev_deg", "theta_te_deg", "theta_te_next_deg", 
 
 def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> dict:
     """cases.nc and cases.csv: one row per requested case (mirrored ones derived)."""
-    import csv
 
     import xarray as xr
 
@@ -411,12 +410,9 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
             "dtheta_deg": f.get("dtheta_deg", np.nan), "k": f.get("k", np.nan),
             "status": rec["status"], "mirrored_from": rec.get("mirrored_from", ""),
             "error": rec.get("error", "")})
-    tmp_csv = out_dir / ".tmp-cases.csv"
-    with tmp_csv.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp_csv, out_dir / "cases.csv")
+    from .io import write_csv_atomic
+
+    write_csv_atomic(out_dir / "cases.csv", COLUMNS, rows)
     units = {"theta_te_prev_deg": "deg", "theta_te_deg": "deg", "theta_te_next_deg": "deg",
              "speed": "m s-1", "initial_speed": "m s-1", "t_cmd0": "s", "dx_bar": "1",
              "dy_bar": "1", "dx": "m", "dy": "m", "dtheta_deg": "deg", "k": "1"}

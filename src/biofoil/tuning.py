@@ -17,7 +17,6 @@ writes the gains file that is shipped as ``biofoil/data/los_pid.json``.
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,7 +140,7 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
     from concurrent.futures import ProcessPoolExecutor
 
     from . import __version__
-    from .io import git_hash
+    from .io import git_hash, write_text_atomic
 
     specs = PARAMS[controller]
     steps = {k: v[1] for k, v in specs.items()}
@@ -156,9 +155,7 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
            "biofoil_version": __version__, "git_hash": git_hash()}
 
     def save():
-        tmp = out.with_name(f".tmp-{out.name}")
-        tmp.write_text(json.dumps(doc, indent=1))
-        os.replace(tmp, out)
+        write_text_atomic(out, json.dumps(doc, indent=1), suffix=".json")
 
     from contextlib import nullcontext
 
