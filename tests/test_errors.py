@@ -22,18 +22,6 @@ GOOD = "[body]\nn_panels = 24\n[solver]\ndt = 0.05\nt_end = 0.1\n"
 NAV = "[waypoints]\npoints = [[0.0, 0.0], [-2.5, 0.3]]\n"
 
 
-@pytest.fixture(autouse=True)
-def _restore_logging():
-    """The commands set the root logger's level and handler: put them back after each test."""
-    import logging
-
-    root = logging.getLogger()
-    level, handlers = root.level, list(root.handlers)
-    yield
-    root.setLevel(level)
-    root.handlers[:] = handlers
-
-
 def _dat_case(shape: str) -> str:
     return f'[body]\nshape = "{shape}"\nn_panels = 24\n[solver]\ndt = 0.05\nt_end = 0.1\n'
 

@@ -14,18 +14,6 @@ from biofoil import cli
 COMMANDS = ["run", "validate", "plot", "bench", "sweep", "navigate", "train", "errormap", "demo"]
 
 
-@pytest.fixture(autouse=True)
-def _restore_logging():
-    """The commands set the root logger's level and handler: put them back after each test."""
-    import logging
-
-    root = logging.getLogger()
-    level, handlers = root.level, list(root.handlers)
-    yield
-    root.setLevel(level)
-    root.handlers[:] = handlers
-
-
 def invoke(*argv) -> tuple[int, str, str]:
     import contextlib
     import io
