@@ -112,41 +112,52 @@ def controller_fingerprint(name: str, model: str | None = None,
     return h.hexdigest()
 
 
+def _fly(run: ArcRun | CaseRun, case, points, model: str | None,
+         forward_model: str | None) -> tuple[dict, object]:
+    """Navigate ``case`` along ``points`` with the run's controller: the result record (rms /
+    max error [c], completed, speeds, ...; status "failed" on divergence) and the NavResult
+    (None on divergence)."""
+    import warnings
+
+    from .navigation import Path2D, navigate
+    from .simulation import SimulationDiverged
+
+    ctrl = _controller(run.controller, case, model, forward_model)
+    out = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "ok",
+           "error": ""}
+    nav = case.navigation
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = navigate(case, Path2D(points), ctrl, nav.sampling_s, nav.lookahead_s,
+                           nav.max_time_s)
+    except SimulationDiverged as exc:
+        out.update({"status": "failed", "error": str(exc)})
+        return out, None
+    chord = case.body.chord
+    s = res.summary(chord)
+    out.update({k: s[k] for k in ("rms_error_c", "max_error_c", "completed", "mean_speed",
+                                  "final_distance_c", "duration_s")})
+    out["mean_speed_c"] = s["mean_speed"] / chord
+    return out, res
+
+
 def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
             forward_model: str | None = None) -> dict:
     """Fly one arc; the result record (rms/max error [c], completed, ...). ``model`` is the
     paper network's file, ``forward_model`` the MPC's (default: the shipped ones)."""
     from .config import parse_case
-    from .navigation import Path2D, navigate
-    from .simulation import SimulationDiverged
 
     pts = arc_points(run.radius_c * chord, run.length_c * chord, 0.5 * chord)
-    speed = run.speed_c * chord
     case = parse_case({"waypoints": {"points": pts.tolist()},
-                       "initial": {"speed": speed},
+                       "initial": {"speed": run.speed_c * chord},
                        "navigation": {"sampling_s": run.sampling_s,
                                       "lookahead_s": run.lookahead_s,
                                       "max_time_s": 1.5 * run.length_c / run.speed_c},
                        "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
-    ctrl = _controller(run.controller, case, model, forward_model)
-    out = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "ok",
-           "error": ""}
-    try:
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = navigate(case, Path2D(pts), ctrl, run.sampling_s, run.lookahead_s,
-                           case.navigation.max_time_s)
-    except SimulationDiverged as exc:
-        out.update({"status": "failed", "error": str(exc)})
-        return out
-    s = res.summary(chord)
-    a = res.record.arrays()
-    out.update({k: s[k] for k in ("rms_error_c", "max_error_c", "completed", "mean_speed",
-                                  "final_distance_c", "duration_s")})
-    out["mean_speed_c"] = s["mean_speed"] / chord
-    if run.radius_c == 16 and abs(run.speed_c - 1.2) < 1e-9:
+    out, res = _fly(run, case, pts, model, forward_model)
+    if res is not None and run.radius_c == 16 and abs(run.speed_c - 1.2) < 1e-9:
+        a = res.record.arrays()
         out["trace"] = {"t": a["time"][: len(res.error_c)].tolist(),
                         "error_c": res.error_c.tolist()}
     return out
@@ -154,11 +165,7 @@ def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
 
 def run_case(run: CaseRun, model: str | None = None, forward_model: str | None = None) -> dict:
     """Fly one of the paper's sample cases; the result record."""
-    import warnings
-
     from .config import parse_case
-    from .navigation import Path2D, navigate
-    from .simulation import SimulationDiverged
 
     pc = PAPER_CASES[run.name]
     case = parse_case({"waypoints": {"points": pc["points"]}, "initial": {"speed": 1.0},
@@ -166,24 +173,7 @@ def run_case(run: CaseRun, model: str | None = None, forward_model: str | None =
                                       "max_time_s": pc["max_time_s"],
                                       "controller": run.controller},
                        "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
-    chord = case.body.chord
-    ctrl = _controller(run.controller, case, model, forward_model)
-    out = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "ok",
-           "error": ""}
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            nav = case.navigation
-            res = navigate(case, Path2D(pc["points"]), ctrl, nav.sampling_s, nav.lookahead_s,
-                           nav.max_time_s)
-    except SimulationDiverged as exc:
-        out.update({"status": "failed", "error": str(exc)})
-        return out
-    s = res.summary(chord)
-    out.update({k: s[k] for k in ("rms_error_c", "max_error_c", "completed", "mean_speed",
-                                  "final_distance_c", "duration_s")})
-    out["mean_speed_c"] = s["mean_speed"] / chord
-    return out
+    return _fly(run, case, pc["points"], model, forward_model)[0]
 
 
 def _job(run: ArcRun | CaseRun, path: str, model: str | None, init: bool = False,
