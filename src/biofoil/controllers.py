@@ -183,14 +183,10 @@ class LosPid:
                      **options) -> LosPid:
         """The shipped (tuned) gains of data/los_pid.json, updated by ``options``."""
         _check_options(cls, options, key)
-        gains = dict(load_los_pid_gains())
-        gains.update(options)
-        gains.setdefault("max_te", ctx.max_te)
+        gains = _merged_gains("los-pid", ctx, options)
         for k in ("delta_c", "k_te", "max_te"):
             if not gains[k] > 0:
                 raise ConfigError(f"{key}: los-pid option {k!r} must be > 0 (got {gains[k]!r})")
-        # the anti-windup limit is the one navigate() clips to
-        gains["max_te"] = min(gains["max_te"], ctx.max_te)
         return cls(**gains)
 
     def reset(self) -> None:
@@ -266,6 +262,14 @@ def load_gains(controller: str, path: str | Path | None = None,
     return {k: g[k] for k in GAIN_KEYS[controller] if k in g}
 
 
+def _merged_gains(controller: str, ctx: ControllerContext, options: dict) -> dict:
+    """The shipped gains updated by ``options``; ``max_te`` at most the vehicle's, the limit
+    navigate() clips to (and so the anti-windup limit)."""
+    gains = {**load_gains(controller), **options}
+    gains["max_te"] = min(gains.get("max_te", ctx.max_te), ctx.max_te)
+    return gains
+
+
 def load_los_pid_gains(path: str | Path | None = None) -> dict:
     """The LOS-PID gains (see :func:`load_gains`)."""
     return load_gains("los-pid", path)
@@ -328,10 +332,7 @@ class Mpc:
             m = forward.load(ctx.model) if ctx.model else forward.load_shipped()
         except ModelError as exc:
             raise ConfigError(str(exc)) from None
-        gains = load_gains("mpc")
-        gains.update(options)
-        gains.setdefault("max_te", ctx.max_te)
-        gains["max_te"] = min(gains["max_te"], ctx.max_te)
+        gains = _merged_gains("mpc", ctx, options)
         for k in ("w_heading", "w_rate"):
             if gains.get(k, 0.0) < 0:
                 raise ConfigError(f"{key}: mpc option {k!r} must be >= 0 (got {gains[k]!r})")
