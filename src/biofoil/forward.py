@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .network import ModelError
+from .network import ModelError, read_json_object
 
 FEATURES = ["q", "vb_bar", "omega_bar", "te_prev", "te_cur", "te_next"]
 TARGETS = ["dx_bar", "dy_bar", "dtheta", "speed_ratio", "vb_bar_next", "omega_bar_next"]
@@ -100,17 +100,11 @@ class ForwardModel:
 def load(path: str | Path) -> ForwardModel:
     """Load a forward-model file, raising :class:`~biofoil.network.ModelError` (one line)."""
     path = Path(path)
+    d = read_json_object(path, "forward-model")
     try:
-        d = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelError(f"{path}: forward-model file not found") from None
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{path}: not a biofoil forward-model file "
-                         f"({exc.__class__.__name__})") from None
-    try:
-        if not isinstance(d, dict) or d.get("kind") != KIND:
+        if d.get("kind") != KIND:
             raise ModelError(f"{path}: not a biofoil forward-model file (kind "
-                             f"{d.get('kind') if isinstance(d, dict) else None!r})")
+                             f"{d.get('kind')!r})")
         if d.get("format") != MODEL_FORMAT:
             raise ModelError(f"{path}: forward-model format {d.get('format')!r}, this biofoil "
                              f"reads {MODEL_FORMAT}")

@@ -69,18 +69,25 @@ class Network:
         return write_text_atomic(path, json.dumps(self.to_dict(), indent=1), suffix=".json")
 
 
-def load(path: str | Path) -> Network:
-    """Load a model file, raising ModelError (one line) if it is unusable."""
-    path = Path(path)
+def read_json_object(path: Path, what: str) -> dict:
+    """The JSON object in ``path``, or ModelError (one line) naming the file and ``what`` it
+    should have been (missing, unreadable, not JSON, not an object)."""
     try:
         d = json.loads(path.read_text())
     except FileNotFoundError:
-        raise ModelError(f"{path}: model file not found") from None
+        raise ModelError(f"{path}: {what} file not found") from None
     except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{path}: not a biofoil model file ({exc.__class__.__name__})") from None
+        raise ModelError(f"{path}: not a biofoil {what} file ({exc.__class__.__name__})") from None
     if not isinstance(d, dict):
-        raise ModelError(f"{path}: not a biofoil model file (a JSON {type(d).__name__}, "
+        raise ModelError(f"{path}: not a biofoil {what} file (a JSON {type(d).__name__}, "
                          "expected an object)")
+    return d
+
+
+def load(path: str | Path) -> Network:
+    """Load a model file, raising ModelError (one line) if it is unusable."""
+    path = Path(path)
+    d = read_json_object(path, "model")
     try:
         if d.get("format") != MODEL_FORMAT:
             raise ModelError(f"{path}: model format {d.get('format')!r}, this biofoil reads "
