@@ -116,6 +116,17 @@ def panels_velocity_np(nodes, sigma, gamma, points):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def panel_frame(nodes, j):
+    """(a_x, a_y, t_x, t_y, l): start node, unit tangent and length of panel j."""
+    ax = nodes[j, 0]
+    ay = nodes[j, 1]
+    dx = nodes[j + 1, 0] - ax
+    dy = nodes[j + 1, 1] - ay
+    l = math.sqrt(dx * dx + dy * dy)
+    return ax, ay, dx / l, dy / l, l
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def panel_log_angle(px, py, ax, ay, tx, ty, l):
     """(L, Theta) of the module docstring at (px, py) for the panel from (ax, ay) along the
     unit tangent (tx, ty), of length l."""
@@ -327,13 +338,7 @@ def self_matrices(nodes, mid, nrm, tan):
     Bn = np.zeros(n)
     Bt = np.zeros(n)
     for j in range(n):
-        ax = nodes[j, 0]
-        ay = nodes[j, 1]
-        dx = nodes[j + 1, 0] - ax
-        dy = nodes[j + 1, 1] - ay
-        l = math.sqrt(dx * dx + dy * dy)
-        tx = dx / l
-        ty = dy / l
+        ax, ay, tx, ty, l = panel_frame(nodes, j)
         for i in range(n):
             rx = mid[i, 0] - ax
             ry = mid[i, 1] - ay
@@ -540,13 +545,7 @@ def anchor_potentials(nodes, anchor, path, path_w, glx, glw):
     phi_src = np.zeros(n)
     phi_bound = 0.0
     for j in range(n):
-        ax = nodes[j, 0]
-        ay = nodes[j, 1]
-        dx = nodes[j + 1, 0] - ax
-        dy = nodes[j + 1, 1] - ay
-        l = math.sqrt(dx * dx + dy * dy)
-        tx = dx / l
-        ty = dy / l
+        ax, ay, tx, ty, l = panel_frame(nodes, j)
         # source potential at the anchor
         rx = anchor[0] - ax
         ry = anchor[1] - ay
@@ -562,8 +561,8 @@ def anchor_potentials(nodes, anchor, path, path_w, glx, glw):
         # angle integral of the bound vortex along the panel
         ang = 0.0
         for k in range(glx.shape[0]):
-            s = 0.5 * (glx[k] + 1.0)
-            ang += glw[k] * math.atan2(ay + s * dy - anchor[1], ax + s * dx - anchor[0])
+            s = 0.5 * (glx[k] + 1.0) * l
+            ang += glw[k] * math.atan2(ay + s * ty - anchor[1], ax + s * tx - anchor[0])
         phi_bound += 0.5 * l * ang / TWO_PI
         # line integral of the panel velocities from A to the centre
         for g in range(path.shape[0]):
