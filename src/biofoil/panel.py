@@ -475,32 +475,17 @@ def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, v
     path = X0 + mats.path @ body.rot.T
     path_w = mats.path_w @ body.rot.T
     phi_c = mats.phi_src @ sigma + gamma * mats.phi_bound
-    if singularities._REFERENCE or not len(vortex_gamma):
-        beta = _free_vortex_angles(vortex_pos, vortex_beta, anchor, body.rot)
-        if len(vortex_gamma):
-            phi_c += float(vortex_gamma @ beta) / TWO_PI
-            phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path) * path_w))
-    else:
-        beta = np.empty(len(vortex_gamma))
-        R = body.rot
-        phi_c += wakepanel.wake_potential(
-            np.ascontiguousarray(vortex_pos[:, 0]), np.ascontiguousarray(vortex_pos[:, 1]),
-            np.ascontiguousarray(vortex_gamma, dtype=float),
-            np.ascontiguousarray(vortex_beta, dtype=float), core * core, anchor[0], anchor[1],
-            R[0, 0], R[0, 1], R[1, 0], R[1, 1], np.ascontiguousarray(path),
-            np.ascontiguousarray(path_w), beta)
+    beta = _free_vortex_angles(vortex_pos, vortex_beta, anchor, body.rot)
+    if len(vortex_gamma):
+        phi_c += float(vortex_gamma @ beta) / TWO_PI
+        phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path) * path_w))
     if gamma_w != 0.0:
         w_end = te + delta * np.array([np.cos(theta_w), np.sin(theta_w)])
         a_b, b_b = body.rot.T @ (te - anchor), body.rot.T @ (w_end - anchor)
-        if singularities._REFERENCE:
-            ang = float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0])
-        else:
-            ang = wakepanel.segment_angle_integral(a_b[0], a_b[1], b_b[0], b_b[1], _GL_X, _GL_W)
+        ang = float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0])
         phi_c += gamma_w * ang / TWO_PI
         phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path) * path_w))
-    if singularities._REFERENCE:
-        return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
-    return wakepanel.integrate_surface_potential(float(phi_c), Qt, pan.length, mats.i_le), beta
+    return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
 
 
 WAKE_MARGIN = np.radians(10.0)
