@@ -116,6 +116,15 @@ def panels_velocity_np(nodes, sigma, gamma, points):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def unit_panel_velocities(L, th, tx, ty):
+    """Global velocity (times 2 pi when L, Theta are) of unit source and unit vortex density
+    on a panel with unit tangent (tx, ty), from its (L, Theta): the module docstring's
+    source u_l = L, v_l = Theta and vortex u_l = -Theta, v_l = L, with n = (-ty, tx).
+    Returns (source_x, source_y, vortex_x, vortex_y)."""
+    return (L * tx - th * ty, L * ty + th * tx, -th * tx - L * ty, -th * ty + L * tx)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def panel_frame(nodes, j):
     """(a_x, a_y, t_x, t_y, l): start node, unit tangent and length of panel j."""
     ax = nodes[j, 0]
@@ -302,8 +311,9 @@ def _vortex_panel_kernel(ax, ay, bx, by, gamma, points, out):
         L, th = panel_log_angle(points[i, 0], points[i, 1], ax, ay, tx, ty, l)
         L /= TWO_PI
         th /= TWO_PI
-        out[i, 0] = gamma * (-th * tx - L * ty)
-        out[i, 1] = gamma * (-th * ty + L * tx)
+        _, _, vx, vy = unit_panel_velocities(L, th, tx, ty)
+        out[i, 0] = gamma * vx
+        out[i, 1] = gamma * vy
 
 
 def vortex_panel_velocity(a, b, gamma, points):
@@ -360,11 +370,7 @@ def self_matrices(nodes, mid, nrm, tan):
                 TH[i, j] = th / TWO_PI
             L /= TWO_PI
             th /= TWO_PI
-            # source: L t + Theta n; vortex: -Theta t + L n  (n = (-ty, tx))
-            usx = L * tx - th * ty
-            usy = L * ty + th * tx
-            uvx = -th * tx - L * ty
-            uvy = -th * ty + L * tx
+            usx, usy, uvx, uvy = unit_panel_velocities(L, th, tx, ty)
             An[i, j] = usx * nrm[i, 0] + usy * nrm[i, 1]
             At[i, j] = usx * tan[i, 0] + usy * tan[i, 1]
             Bn[i] += uvx * nrm[i, 0] + uvy * nrm[i, 1]
@@ -569,10 +575,7 @@ def anchor_potentials(nodes, anchor, path, path_w, glx, glw):
             L, th = panel_log_angle(path[g, 0], path[g, 1], ax, ay, tx, ty, l)
             L /= TWO_PI
             th /= TWO_PI
-            usx = L * tx - th * ty
-            usy = L * ty + th * tx
-            uvx = -th * tx - L * ty
-            uvy = -th * ty + L * tx
+            usx, usy, uvx, uvy = unit_panel_velocities(L, th, tx, ty)
             acc += usx * path_w[g, 0] + usy * path_w[g, 1]
             phi_bound += uvx * path_w[g, 0] + uvy * path_w[g, 1]
         phi_src[j] = acc

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .singularities import TWO_PI, blob_sum, panel_log_angle, panel_uv
+from .singularities import TWO_PI, blob_sum, panel_log_angle, panel_uv, unit_panel_velocities
 
 # status codes of :func:`iterate`
 CONVERGED, NOT_CONVERGED, NON_FINITE, NO_KUTTA_ROOT = 0, 1, 2, 3
@@ -89,8 +89,7 @@ def kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0, b0, Ft, Vt, 
         L /= TWO_PI
         th /= TWO_PI
         # unit vortex panel: u_l = -Theta / 2pi, v_l = L / 2pi (singularities.py)
-        ux = -th * ex - L * ey
-        uy = -th * ey + L * ex
+        _, _, ux, uy = unit_panel_velocities(L, th, ex, ey)
         Cn[i] = ux * nrm[i, 0] + uy * nrm[i, 1]
         Ct[i] = ux * tan[i, 0] + uy * tan[i, 1]
     for i in range(n):
@@ -385,7 +384,8 @@ def lifting_potential(nodes, i_le, R, le_node, anchor_b, path_b, path_w_b, phi_s
         phi_c += gamma_w * segment_angle_integral(pa0, pa1, pb0, pb1, glx, glw) / TWO_PI
         for g in range(G):
             L, th = panel_log_angle(path[g, 0], path[g, 1], te[0], te[1], ex, ey, delta)
-            u = gamma_w * (-th * ex - L * ey) / TWO_PI
-            v = gamma_w * (-th * ey + L * ex) / TWO_PI
+            _, _, ux, uy = unit_panel_velocities(L, th, ex, ey)
+            u = gamma_w * ux / TWO_PI
+            v = gamma_w * uy / TWO_PI
             phi_c += u * pw[g, 0] + v * pw[g, 1]
     return integrate_surface_potential(phi_c, Qt, length, i_le), beta
