@@ -1,0 +1,5 @@
+"""``python -m biofoil ...`` is the ``biofoil`` command."""
+
+from .cli import main
+
+main()
