@@ -14,7 +14,7 @@ import numpy as np
 from stable_baselines3 import SAC
 
 from biofoil.envs import WaypointEnv
-from biofoil.errormap import RADII, SPEEDS, arc_points
+from biofoil.studies.errormap import RADII, SPEEDS, arc_points
 
 C = 0.612                                              # the vehicle's chord [m]
 CASE = {"body": {"n_panels": 20}, "solver": {"dt": 0.01}}

@@ -13,7 +13,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def biofoil(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "biofoil.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "biofoil", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=600)
 
 

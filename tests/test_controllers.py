@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from biofoil import controllers as ctl
-from biofoil import errormap as em
-from biofoil import forward
 from biofoil.config import ConfigError, parse_case
-from biofoil.navigation import ControllerError, Path2D, navigate
+from biofoil.control import controllers as ctl
+from biofoil.control import forward
+from biofoil.control.navigation import ControllerError, Path2D, arc_points, navigate
+from biofoil.studies import errormap as em
 
 C = 0.612
 ROOT = Path(__file__).resolve().parents[1]
@@ -133,7 +133,7 @@ def test_los_pid_turns_toward_the_path():
 
 def test_los_pid_curvature_feedforward_sign():
     # an arc turning toward +y from heading -x is clockwise: it needs theta_TE > 0
-    pts = em.arc_points(4 * C, 6 * C, 0.5 * C)
+    pts = arc_points(4 * C, 6 * C, 0.5 * C)
     path = Path2D(pts)
     c = ctl.make_controller("los-pid", options={"kp": 0.0, "ki": 0.0, "kd": 0.0})
     u = c.act(_obs(path, path.point(2.0)))
@@ -246,7 +246,7 @@ def test_chain_composes_steps():
 # forward model files and table
 # --------------------------------------------------------------------------------------------
 def test_forward_model_file_errors(tmp_path):
-    from biofoil.network import ModelError
+    from biofoil.control.network import ModelError
 
     with pytest.raises(ModelError, match="not found"):
         forward.load(tmp_path / "none.json")
@@ -302,7 +302,6 @@ def test_closed_loop_turns_the_right_way_on_mirrored_arcs(name, user_module):
     """On an R/c = 4 arc turning toward +y (and its mirror) each controller's first commands
     take the sign that turns that way, and it ends nearer the path than holding the tail
     straight; a sign error in any controller fails this."""
-    from biofoil.errormap import arc_points
 
     pts = arc_points(4.0 * C, 3.0 * C, 0.5 * C)
     errs = {}
@@ -376,7 +375,7 @@ def test_paper_cases_match_the_examples():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "biofoil.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "biofoil", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
 
 
@@ -432,7 +431,7 @@ def test_cli_errormap_compares_controllers_and_resumes(tmp_path):
     p = _cli(*args)                                   # resumes: nothing is flown again
     assert p.returncode == 0 and run.stat().st_mtime_ns == before
     # another paper-nn network file: its run is flown again, the los-pid one is kept
-    from biofoil.network import shipped_model_path
+    from biofoil.control.network import shipped_model_path
 
     d = json.loads(shipped_model_path().read_text())
     d["meta"] = {**d.get("meta", {}), "note": "a retrained copy"}

@@ -4,7 +4,7 @@ model files, bad sweep tables, bad NetCDF files, unwritable outputs, bad options
 exit with code 2 and one line on stderr that names the offending key, value or path, print no
 traceback, and leave the working folder exactly as it was (no output created, existing outputs
 unchanged). Every case fails before anything is simulated, in-process through the console
-entry point ``biofoil.cli.main``."""
+entry point ``biofoil.apps.cli.main``."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from biofoil.cli import main
-from biofoil.network import FEATURES, TARGET, shipped_model_path
+from biofoil.apps.cli import main
+from biofoil.control.network import FEATURES, TARGET, shipped_model_path
 
 GOOD = "[body]\nn_panels = 24\n[solver]\ndt = 0.05\nt_end = 0.1\n"
 NAV = "[waypoints]\npoints = [[0.0, 0.0], [-2.5, 0.3]]\n"

@@ -3,17 +3,17 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from biofoil import network
 from biofoil.config import ConfigError, parse_case
-from biofoil.navigation import PaperController, Path2D, PathError, navigate
+from biofoil.control import network
+from biofoil.control.navigation import PaperController, Path2D, PathError, navigate
+from biofoil.defaults import DATA_DIR
 
 C = 0.612
-DATA = Path(network.__file__).resolve().parent / "data"
+DATA = DATA_DIR
 
 
 def test_path_arc_length_and_projection():
@@ -90,7 +90,7 @@ def test_gentle_curve_is_followed():
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "biofoil.cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "biofoil", *map(str, args)],
                           capture_output=True, text=True, timeout=600)
 
 

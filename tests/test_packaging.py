@@ -34,7 +34,7 @@ def test_every_module_folder_is_a_package():
 
 def test_runtime_data_lives_inside_the_package():
     import biofoil
-    from biofoil.network import shipped_model_path
+    from biofoil.control.network import shipped_model_path
 
     p = shipped_model_path()
     assert p.is_file() and Path(biofoil.__file__).resolve().parent in p.resolve().parents

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from biofoil import sweep as sw
+from biofoil.studies import sweep as sw
 
 TINY = sw.SweepSpec(t_cmd0=0.1, dt2=0.05, dt1=0.2, dt=0.01, n_panels=16,
                     base={"vehicle": {"max_te_rate_deg_s": 5000.0}})
@@ -101,7 +101,7 @@ def test_corrupted_case_file_is_recomputed(tmp_path):
 
 def test_kill_and_resume(tmp_path):
     out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "biofoil.cli", "sweep", "--random", "12", "--seed", "3",
+    cmd = [sys.executable, "-m", "biofoil", "sweep", "--random", "12", "--seed", "3",
            "-o", str(out), "--dt", "0.01", "--n-panels", "16", "--t-cmd0", "0.1", "--dt2",
            "0.05", "--dt1", "0.3", "--max-deg", "5", "--workers", "2", "--quiet"]
     base = tmp_path / "base.toml"
@@ -120,7 +120,7 @@ def test_kill_and_resume(tmp_path):
     done_before = {f.name: f.stat().st_mtime_ns for f in cases_dir.glob("*.json")
                    if not f.name.startswith(".tmp-")}
     assert 0 < len(done_before) < 12
-    st = json.loads(subprocess.run([sys.executable, "-m", "biofoil.cli", "sweep", "--status",
+    st = json.loads(subprocess.run([sys.executable, "-m", "biofoil", "sweep", "--status",
                                     str(out)], capture_output=True, text=True).stdout)
     assert st["done"] + st["failed"] == len(done_before) and st["left"] > 0
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -136,7 +136,7 @@ def test_kill_and_resume(tmp_path):
 
 def test_cli_bad_input(tmp_path):
     def run(*a):
-        return subprocess.run([sys.executable, "-m", "biofoil.cli", "sweep", *a],
+        return subprocess.run([sys.executable, "-m", "biofoil", "sweep", *a],
                               capture_output=True, text=True)
 
     for args, needle in [(["-o", str(tmp_path)], "exactly one of"),

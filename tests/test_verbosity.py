@@ -9,7 +9,7 @@ import warnings
 
 import pytest
 
-from biofoil import cli
+from biofoil.apps import cli
 
 COMMANDS = ["run", "validate", "plot", "bench", "sweep", "navigate", "train", "errormap", "demo"]
 
@@ -95,7 +95,7 @@ def test_run_levels(tmp_path):
 
 
 def test_train_verbose_shows_each_trial(tmp_path):
-    from biofoil.network import FEATURES, TARGET
+    from biofoil.control.network import FEATURES, TARGET
 
     rows = [",".join(["case_id", *FEATURES, TARGET, "status"])]
     rows += [f"c{i},{i - 10},{0.01 * i},{0.1 - 0.01 * i},0.5,{i - 9},ok" for i in range(24)]

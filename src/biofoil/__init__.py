@@ -25,18 +25,20 @@ __version__ = "0.1.0"
 
 _API = {
     "load_case": ("config", "load_case"), "parse_case": ("config", "parse_case"),
-    "run_case": ("simulation", "run_case"), "run_free": ("freeswim", "run_free"),
-    "navigate": ("navigation", "navigate"), "Path2D": ("navigation", "Path2D"),
-    "PaperController": ("navigation", "PaperController"),
-    "load_model": ("network", "load"), "shipped_model": ("network", "load_shipped"),
-    "train": ("network", "train"), "run_sweep": ("sweep", "run_sweep"),
-    "paper_cases": ("sweep", "paper_cases"), "random_cases": ("sweep", "random_cases"),
-    "SweepSpec": ("sweep", "SweepSpec"), "CaseSpec": ("sweep", "CaseSpec"),
-    "run_validation": ("validation.cases", "run_validation"),
+    "run_case": ("sim.simulation", "run_case"), "run_free": ("sim.freeswim", "run_free"),
+    "navigate": ("control.navigation", "navigate"), "Path2D": ("control.navigation", "Path2D"),
+    "PaperController": ("control.navigation", "PaperController"),
+    "load_model": ("control.network", "load"),
+    "shipped_model": ("control.network", "load_shipped"),
+    "train": ("control.network", "train"), "run_sweep": ("studies.sweep", "run_sweep"),
+    "paper_cases": ("studies.sweep", "paper_cases"),
+    "random_cases": ("studies.sweep", "random_cases"),
+    "SweepSpec": ("studies.sweep", "SweepSpec"), "CaseSpec": ("studies.sweep", "CaseSpec"),
+    "run_validation": ("studies.validation.cases", "run_validation"),
     "WaypointEnv": ("envs", "WaypointEnv"),
-    "make_controller": ("controllers", "make_controller"),
-    "Controller": ("controllers", "Controller"),
-    "observation": ("navigation", "observation"),
+    "make_controller": ("control.controllers", "make_controller"),
+    "Controller": ("control.controllers", "Controller"),
+    "observation": ("control.navigation", "observation"),
 }
 __all__ = ["__version__", *_API]
 

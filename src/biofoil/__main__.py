@@ -1,5 +1,5 @@
 """``python -m biofoil ...`` is the ``biofoil`` command."""
 
-from .cli import main
+from .apps.cli import main
 
 main()

@@ -47,7 +47,7 @@ _VARS = {
 
 
 def record_dataset(rec, case_dict: dict, status: str = "completed", message: str = ""):
-    """An xarray.Dataset of a :class:`biofoil.simulation.Record`."""
+    """An xarray.Dataset of a :class:`biofoil.sim.simulation.Record`."""
     import xarray as xr
 
     a = rec.arrays()

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
+from biofoil.body.geometry import Panels, naca4
+from biofoil.body.kinematics import Pose
 from biofoil.config import parse_case
-from biofoil.geometry import Panels, naca4
-from biofoil.kinematics import Pose
-from biofoil.model import UnsteadyFlow
-from biofoil.panel import steady_solve
-from biofoil.simulation import run_case
-from biofoil.validation import cases, references
+from biofoil.flow.panel import steady_solve
+from biofoil.sim.model import UnsteadyFlow
+from biofoil.sim.simulation import run_case
+from biofoil.studies.validation import cases, references
 
 
 def _impulsive(alpha_deg, n=40, steps=60, dt=0.02, code="0012"):

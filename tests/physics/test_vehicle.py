@@ -4,8 +4,11 @@ the paper's Fig. 8 transient and low-mass stability."""
 import numpy as np
 import pytest
 
+from biofoil.body.geometry import ellipse
+from biofoil.body.kinematics import Pose
+from biofoil.body.vehicle import Schedule, VertebraBody, paper_schedule
 from biofoil.config import parse_case
-from biofoil.dynamics import (
+from biofoil.sim.dynamics import (
     COUPLINGS,
     RigidBody,
     RigidState,
@@ -13,12 +16,9 @@ from biofoil.dynamics import (
     backward_difference,
     kinetic_energy,
 )
-from biofoil.freeswim import run_free
-from biofoil.geometry import ellipse
-from biofoil.kinematics import Pose
-from biofoil.model import UnsteadyFlow
-from biofoil.simulation import SimulationDiverged
-from biofoil.vehicle import Schedule, VertebraBody, paper_schedule
+from biofoil.sim.freeswim import run_free
+from biofoil.sim.model import UnsteadyFlow
+from biofoil.sim.simulation import SimulationDiverged
 
 C = 0.612
 EXAMPLE = {"times": [0.25, 0.5, 0.75, 1.0], "theta_te_deg": [0.0, 10.0, 20.0, -10.0]}
@@ -34,7 +34,7 @@ def _free(schedule=None, t_end=0.5, **sections):
 
 # --- geometry -------------------------------------------------------------------------------
 def test_vertebra_body_undeformed_is_naca_and_length_preserved():
-    from biofoil.geometry import naca4
+    from biofoil.body.geometry import naca4
 
     vb = VertebraBody()
     np.testing.assert_allclose(vb.contour(0.0), naca4("0012", 40, C), atol=1e-14)
@@ -214,7 +214,7 @@ def test_compiled_step_matches_numpy_reference():
     """The compiled instant (wake-panel iteration, body matrices, body multipole on the wake)
     against the NumPy reference path on a deforming free-swimming run: same trajectory to the
     iteration tolerance."""
-    from biofoil.singularities import reference_kernels
+    from biofoil.flow.singularities import reference_kernels
 
     sched = {"times": [0.02, 0.1], "theta_te_deg": [0.0, 15.0]}
     a = _free(sched, t_end=0.15).arrays()
@@ -234,7 +234,7 @@ def test_compiled_skin_matches_numpy_reference(deg):
 
 
 def test_compiled_added_mass_step_matches_numpy_reference():
-    from biofoil.dynamics import step_added_mass, step_added_mass_np
+    from biofoil.sim.dynamics import step_added_mass, step_added_mass_np
 
     rng = np.random.default_rng(5)
     body = RigidBody(10.0, 0.5)

@@ -5,6 +5,7 @@ no result (issue [design]).
     python tests/regression/record.py --full     # also the long set (full validate, paper sweep,
                                                  # error map), ~3 min on 2 cores
     python tests/regression/record.py --check [--full]   # compare instead of record
+    python tests/regression/record.py --backend numpy --only sweep_random,env_rollout
 
 The quick set is reproduced by ``tests/regression/test_regression.py`` (compiled path to 1e-10
 relative, NumPy path to 1e-9 on a subset). Every figure is produced through the public
@@ -159,6 +160,12 @@ def produce(name: str, tmp: Path, env=None) -> dict[str, float]:
         else fn(tmp, env=env)
 
 
+def data_file(name: str, backend: str = "numba") -> Path:
+    """The recorded figures of ``name`` on a backend (the NumPy path has its own file: it
+    differs from the compiled path by round-off that grows to ~1e-9 over a free swim)."""
+    return DATA / (f"{name}.json" if backend == "numba" else f"{name}_{backend}.json")
+
+
 def compare(name: str, got: dict, want: dict, rtol: float, atol: float = 1e-12) -> list[str]:
     """Mismatches (missing keys, or |got - want| > rtol |want| + atol)."""
     bad = []
@@ -170,7 +177,8 @@ def compare(name: str, got: dict, want: dict, rtol: float, atol: float = 1e-12) 
         if math.isnan(w) and math.isnan(g):
             continue
         if not abs(g - w) <= rtol * abs(w) + atol:
-            bad.append(f"{name}: {k} = {g!r}, recorded {w!r} (rel {abs(g - w) / max(abs(w), 1e-300):.2e})")
+            rel = abs(g - w) / max(abs(w), 1e-300)
+            bad.append(f"{name}: {k} = {g!r}, recorded {w!r} (rel {rel:.2e})")
     return bad
 
 
@@ -180,7 +188,9 @@ def main() -> int:
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--only", default="")
     ap.add_argument("--rtol", type=float, default=1e-10)
+    ap.add_argument("--backend", default="numba", choices=("numba", "numpy"))
     a = ap.parse_args()
+    env = {"BIOFOIL_BACKEND": a.backend}
     names = QUICK + (FULL if a.full else ())
     if a.only:
         names = tuple(a.only.split(","))
@@ -188,8 +198,8 @@ def main() -> int:
     fails = []
     with tempfile.TemporaryDirectory() as t:
         for name in names:
-            got = produce(name, Path(t))
-            f = DATA / f"{name}.json"
+            got = produce(name, Path(t), env=env)
+            f = data_file(name, a.backend)
             if a.check:
                 bad = compare(name, got, json.loads(f.read_text()), a.rtol)
                 print(f"{name}: {len(got)} figures, {len(bad)} off")

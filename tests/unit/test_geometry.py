@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from biofoil.geometry import (
+from biofoil.body.geometry import (
     GeometryError,
     Panels,
     cylinder,
@@ -86,7 +86,7 @@ def test_missing_dat(tmp_path):
 
 
 def test_vortex_inside_body_is_moved_out():
-    from biofoil.wake import Wake, keep_out_of_body
+    from biofoil.flow.wake import Wake, keep_out_of_body
 
     pan = Panels.from_nodes(naca4("0012", 40))
     pos = np.array([[0.3, 0.0], [0.3, 0.2], [0.5, 0.01], [-0.1, 0.0]])
@@ -99,7 +99,7 @@ def test_vortex_inside_body_is_moved_out():
 
 
 def test_compiled_amalgamation_matches_numpy():
-    from biofoil.wake import Wake, amalgamate, amalgamate_np
+    from biofoil.flow.wake import Wake, amalgamate, amalgamate_np
 
     rng = np.random.default_rng(3)
     m = 400

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from biofoil import singularities as sg
+from biofoil.flow import singularities as sg
 
 
 def _panel(a, b):
@@ -113,8 +113,8 @@ def test_numba_vortex_panel_matches_numpy(p, seed):
 
 @pytest.mark.parametrize("n", [8, 40, 120])
 def test_compiled_self_matrices_match_numpy(n):
-    from biofoil.geometry import Panels, naca4
-    from biofoil.panel import _self_influence
+    from biofoil.body.geometry import Panels, naca4
+    from biofoil.flow.panel import _self_influence
 
     pan = Panels.from_nodes(naca4("0012", n, 0.612))
     An, At, Bn, Bt, S, TH = sg.self_matrices(pan.nodes, pan.mid, pan.normal, pan.tangent)
@@ -142,7 +142,7 @@ def test_dense_solve_pivots_and_rejects_singular():
 def test_body_multipole_within_its_error_bound(ratio):
     """Far-field velocity of the panels against direct summation on circles r = ratio R, and
     the truncation bound sum |q| l / 2pi (R / r)^p / (r - R) (singularities.py)."""
-    from biofoil.geometry import naca4
+    from biofoil.body.geometry import naca4
 
     nodes = naca4("0012", 40, 0.612)
     rng = np.random.default_rng(1)
@@ -169,8 +169,8 @@ def test_body_multipole_within_its_error_bound(ratio):
 
 
 def test_compiled_body_matrices_match_reference():
-    from biofoil.geometry import Panels, naca4
-    from biofoil.panel import body_matrices
+    from biofoil.body.geometry import Panels, naca4
+    from biofoil.flow.panel import body_matrices
 
     pan = Panels.from_nodes(naca4("0012", 40, 0.612))
     a = body_matrices(pan)

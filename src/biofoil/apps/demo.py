@@ -15,12 +15,12 @@ SQUARE = [[0.0, 0.0], [-4.896, 0.0], [-4.896, 4.896], [0.0, 4.896], [0.0, 0.0]]
 
 
 def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
-    from .config import parse_case
-    from .io import record_dataset, write_atomic_netcdf
-    from .navigation import PaperController, Path2D, navigate
-    from .network import load_shipped
+    from ..config import parse_case
+    from ..control.navigation import PaperController, Path2D, navigate
+    from ..control.network import load_shipped
+    from ..io import record_dataset, write_atomic_netcdf
+    from ..studies.validation.cases import run_validation
     from .plotting import navigation_plots, validation_plots
-    from .validation.cases import run_validation
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,7 @@ def _plt():
 
 def validation_plots(results, out: Path) -> list[Path]:
     """One comparison figure per case that has series, plus a CSV per table."""
-    from .validation import references as ref
+    from ..studies.validation import references as ref
 
     plt = _plt()
     out = Path(out)

@@ -11,11 +11,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..config import parse_case
-from ..geometry import Panels, naca4
-from ..kinematics import Surge
-from ..panel import steady_solve
-from ..simulation import Record, run_case
+from ...body.geometry import Panels, naca4
+from ...body.kinematics import Surge
+from ...config import parse_case
+from ...flow.panel import steady_solve
+from ...sim.simulation import Record, run_case
 from . import references as ref
 
 

@@ -30,8 +30,8 @@ from functools import cached_property
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
 
+from ..body.geometry import Panels
 from . import singularities, wakepanel
-from .geometry import Panels
 from .singularities import (
     TWO_PI,
     blob_velocity,

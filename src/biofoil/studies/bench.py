@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from . import __version__
-from .io import git_hash
+from .. import __version__
+from ..io import git_hash
 
 TARGETS = {
     "wake_kernel_pairs_per_s_M5000": 5.0e9,
@@ -46,7 +46,7 @@ def _host() -> dict:
 
 
 def wake_kernel(ms, repeats, numpy_max_m):
-    from .singularities import blob_velocity, blob_velocity_np
+    from ..flow.singularities import blob_velocity, blob_velocity_np
 
     rows = []
     for m in ms:
@@ -66,8 +66,8 @@ def wake_kernel(ms, repeats, numpy_max_m):
 
 
 def _vehicle_flow(n_panels=40, dt=0.0025):
-    from .model import UnsteadyFlow
-    from .vehicle import VertebraBody
+    from ..body.vehicle import VertebraBody
+    from ..sim.model import UnsteadyFlow
 
     vb = VertebraBody(n_panels=n_panels)
     return UnsteadyFlow(vb.contour(0.0), np.array([0.12 * vb.chord, 0.0]), dt,
@@ -76,7 +76,7 @@ def _vehicle_flow(n_panels=40, dt=0.0025):
 
 def _synthetic_wake(m, chord=0.612):
     """m vortices in a wavy street behind the trailing edge, zero total circulation."""
-    from .wake import Wake
+    from ..flow.wake import Wake
 
     s = np.linspace(0.02, 20.0, max(m, 1)) * chord
     pos = np.column_stack([chord + s, 0.2 * chord * np.sin(s / chord)])
@@ -87,8 +87,8 @@ def _synthetic_wake(m, chord=0.612):
 
 def step_time(ms, repeats, reference_max_m):
     """Time of one full step (solve + shed/convect) at 40 panels with a wake of M vortices."""
-    from .kinematics import Pose
-    from .singularities import reference_kernels
+    from ..body.kinematics import Pose
+    from ..flow.singularities import reference_kernels
 
     rows = []
     pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
@@ -119,8 +119,8 @@ AMALGAMATION = {"amalgamate_far_c": 3.0, "amalgamate_frac": 0.1}
 def reference_run(n_steps, approximate: bool = False):
     """The free-swimming reference: 40 panels, dt = 0.0025 s, a gentle turn (theta_TE 0 -> 5
     deg over 1 s from t = 0.25 s), ``n_steps`` steps; returns (wall [s], final state)."""
-    from .config import parse_case
-    from .freeswim import run_free
+    from ..config import parse_case
+    from ..sim.freeswim import run_free
 
     solver = {"dt": 0.0025, "t_end": n_steps * 0.0025,
               **(AMALGAMATION if approximate else {"amalgamate_far_c": 0.0})}
@@ -136,8 +136,8 @@ def reference_run(n_steps, approximate: bool = False):
 def deforming_step(repeats):
     """Time of one step at M = 0 while the body deforms (body matrices rebuilt every step),
     numba and NumPy reference side by side [ms]."""
-    from .kinematics import Pose
-    from .singularities import reference_kernels
+    from ..body.kinematics import Pose
+    from ..flow.singularities import reference_kernels
 
     flow, vb = _vehicle_flow()
     pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
@@ -161,7 +161,7 @@ def deforming_step(repeats):
 def multipole_error():
     """Largest error of the body multipole (panels on distant vortices) over a synthetic
     20-chord wake, relative to the largest panel-induced velocity there."""
-    from .singularities import panels_velocity_far, panels_velocity_np
+    from ..flow.singularities import panels_velocity_far, panels_velocity_np
 
     flow, _ = _vehicle_flow()
     pan = flow.body_panels
@@ -175,8 +175,8 @@ def multipole_error():
 
 def training_cases(n):
     """Wall time of ``n`` paper training cases (700 steps each), serial."""
-    from .config import parse_case
-    from .freeswim import run_free
+    from ..config import parse_case
+    from ..sim.freeswim import run_free
 
     combos = [(10, 20, -10), (-30, 0, 30), (30, 30, 30), (0, 10, 20), (-20, -10, 0),
               (20, -10, 10), (-10, 30, 0), (0, 0, 0)][:n]
@@ -210,7 +210,7 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     # the NumPy reference on the run's first steps (all of it would take many minutes)
     n_pre = 200 if quick else 500
     w_pre, _, _ = reference_run(n_pre)
-    from .singularities import reference_kernels
+    from ..flow.singularities import reference_kernels
 
     with reference_kernels():
         w_pre_np, _, _ = reference_run(n_pre)
@@ -224,7 +224,7 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     note("training cases")
     n_tc = 2 if quick else 8
     wt = training_cases(n_tc)
-    from .singularities import reference_kernels
+    from ..flow.singularities import reference_kernels
 
     with reference_kernels():
         wt_np = training_cases(1)

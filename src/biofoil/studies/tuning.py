@@ -74,10 +74,10 @@ def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = 0.002
     """Fly one training path with a controller; rms/max error [c], completed."""
     import warnings
 
-    from .config import parse_case
-    from .controllers import ControllerContext, make_controller
-    from .navigation import Path2D, navigate
-    from .simulation import SimulationDiverged
+    from ..config import parse_case
+    from ..control.controllers import ControllerContext, make_controller
+    from ..control.navigation import Path2D, navigate
+    from ..sim.simulation import SimulationDiverged
 
     pts = (np.asarray(tp.points_c) * chord).tolist()
     path = Path2D(pts)
@@ -139,8 +139,8 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    from . import __version__
-    from .io import git_hash, write_text_atomic
+    from .. import __version__
+    from ..io import git_hash, write_text_atomic
 
     specs = PARAMS[controller]
     steps = {k: v[1] for k, v in specs.items()}

@@ -21,7 +21,7 @@ at t_{i-1}, t_i, t_{i+1}, so a case gives two steps: t_i -> t_{i+1} with angles 
 next) and t_{i-1} -> t_i with (0, prev, cur) (the schedules start from 0 one Delta_T2 before
 t_{i-1}). The state at t_i + Delta_T1 (the command held for Delta_T1 - Delta_T2) is kept to
 check chained predictions. Rows are mirror-augmented (negating every lateral quantity), as
-the paper's network is. The network is the same small tanh MLP as :mod:`biofoil.network`
+the paper's network is. The network is the same small tanh MLP as :mod:`biofoil.control.network`
 (scikit-learn, L-BFGS, fixed seed), with several outputs, saved as portable JSON.
 """
 
@@ -35,7 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
+from ..defaults import DATA_DIR
 from .network import ModelError, read_json_object
 
 FEATURES = ["q", "vb_bar", "omega_bar", "te_prev", "te_cur", "te_next"]
@@ -92,13 +93,14 @@ class ForwardModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model as JSON (atomically) and return the path."""
-        from .io import write_text_atomic
+        from ..io import write_text_atomic
 
         return write_text_atomic(path, json.dumps(self.to_dict(), indent=1), suffix=".json")
 
 
 def load(path: str | Path) -> ForwardModel:
-    """Load a forward-model file, raising :class:`~biofoil.network.ModelError` (one line)."""
+    """Load a forward-model file, raising :class:`~biofoil.control.network.ModelError`
+    (one line)."""
     path = Path(path)
     d = read_json_object(path, "forward-model")
     try:
@@ -128,12 +130,12 @@ def load(path: str | Path) -> ForwardModel:
 
 def shipped_model_path() -> Path:
     """biofoil/data/forward_model.json."""
-    return Path(__file__).resolve().parent / "data" / "forward_model.json"
+    return DATA_DIR / "forward_model.json"
 
 
 def shipped_table_path() -> Path:
     """biofoil/data/forward_cases.csv, the table the shipped model was trained on."""
-    return Path(__file__).resolve().parent / "data" / "forward_cases.csv"
+    return DATA_DIR / "forward_cases.csv"
 
 
 def load_shipped() -> ForwardModel:
@@ -176,7 +178,7 @@ def sweep_rows(sweep_dir: str | Path) -> list[dict]:
     are not read, the mirror is added at training time). Two steps per case (see the module
     docstring), plus, on the t_i step, the displacement to t_i + Delta_T1 with the command
     held (``chain_*``, for checking chained predictions)."""
-    from .sweep import CaseSpec, plan, read_case_file
+    from ..studies.sweep import CaseSpec, plan, read_case_file
 
     d = Path(sweep_dir)
     meta_path = d / "sweep.json"
@@ -223,7 +225,7 @@ def build_table(sweep_dirs: list[str | Path], out_csv: str | Path) -> int:
             seen.add(key)
             rows.append(r)
     out = Path(out_csv)
-    from .io import write_csv_atomic
+    from ..io import write_csv_atomic
 
     write_csv_atomic(out, TABLE_COLUMNS,
                      ({k: (repr(float(v)) if isinstance(v, float | np.floating) else v)

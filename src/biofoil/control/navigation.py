@@ -125,6 +125,13 @@ class Path2D:
         return out
 
 
+def arc_points(radius: float, length: float, spacing: float) -> np.ndarray:
+    """Points of an arc from the origin heading toward -x, turning toward +y."""
+    n = max(3, int(np.ceil(length / spacing)) + 1)
+    phi = np.linspace(0.0, length / radius, n)
+    return np.column_stack([-radius * np.sin(phi), radius * (1.0 - np.cos(phi))])
+
+
 @dataclass
 class NavResult:
     record: object                 # FreeRecord of the run
@@ -169,11 +176,11 @@ class PaperController:
 def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: float,
              max_time_s: float, progress=None) -> NavResult:
     """Run the procedure on a free-swimming case (its [schedule] is ignored) with any
-    controller of the :class:`biofoil.controllers.Controller` protocol: ``reset()`` once,
+    controller of the :class:`biofoil.control.controllers.Controller` protocol: ``reset()`` once,
     then ``act(observation(...))`` -> theta_TE command [rad] every ``sampling_s`` [s]. A
     non-finite command raises :class:`ControllerError`."""
-    from .freeswim import Swimmer
-    from .vehicle import Schedule
+    from ..body.vehicle import Schedule
+    from ..sim.freeswim import Swimmer
 
     sw = Swimmer(case)
     c = case.body.chord
@@ -241,8 +248,9 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
 
 def observation(sw, path: Path2D, s_now: float, lookahead_s: float, theta_prev: float,
                 theta_te_prev: float, sampling_s: float = DT2) -> dict:
-    """The observation a controller's ``act`` receives (see :mod:`biofoil.controllers` for the
-    protocol), built from a :class:`~biofoil.freeswim.Swimmer` at its current state and a path.
+    """The observation a controller's ``act`` receives (see
+    :mod:`biofoil.control.controllers` for the
+    protocol), built from a :class:`~biofoil.sim.freeswim.Swimmer` at its current state and a path.
 
     ``s_now`` [m] is the arc length of the path point closest to the centre of mass (from
     :meth:`Path2D.project`); ``theta_prev`` and ``theta_te_prev`` [rad] are the pitch and the

@@ -18,13 +18,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import FreeCase
+from ..body.vehicle import Schedule, VertebraBody
+from ..config import FreeCase
+from ..flow.panel import SolverError
+from ..flow.wake import fluid_impulse
 from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_difference
 from .model import UnsteadyFlow
-from .panel import SolverError
 from .simulation import Record, SimulationDiverged, amalgamation
-from .vehicle import Schedule, VertebraBody
-from .wake import fluid_impulse
 
 
 def neutral_span(mass: float, rho: float, area: float) -> float:

@@ -128,9 +128,9 @@ def case_dict(spec: SweepSpec, case: CaseSpec) -> dict:
 
 def simulate(spec: SweepSpec, case: CaseSpec) -> dict:
     """Run one case; returns the record (states at the four times, features, status)."""
-    from .config import parse_case
-    from .freeswim import run_free
-    from .simulation import SimulationDiverged
+    from ..config import parse_case
+    from ..sim.freeswim import run_free
+    from ..sim.simulation import SimulationDiverged
 
     t0 = spec.t_cmd0 if case.t_cmd0 is None else case.t_cmd0
     times = (t0, t0 + spec.dt2, t0 + 2 * spec.dt2, t0 + spec.dt2 + spec.dt1)
@@ -204,7 +204,7 @@ def _checksum(payload: dict) -> str:
 
 def write_case_file(path: Path, rec: dict) -> None:
     """Atomic write (temporary file in the same folder, fsync, rename) with a checksum."""
-    from .io import write_text_atomic
+    from ..io import write_text_atomic
 
     payload = {"record": rec, "sha256": _checksum(rec)}
     write_text_atomic(path, json.dumps(payload), suffix=".json", fsync=True)
@@ -376,7 +376,7 @@ def _run_dask(todo, spec, out_dir, scheduler, progress, n0, n):
 
 
 def _write_json_atomic(path: Path, obj) -> None:
-    from .io import write_text_atomic
+    from ..io import write_text_atomic
 
     write_text_atomic(path, json.dumps(obj, indent=1), suffix=".json")
 
@@ -410,7 +410,7 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
             "dtheta_deg": f.get("dtheta_deg", np.nan), "k": f.get("k", np.nan),
             "status": rec["status"], "mirrored_from": rec.get("mirrored_from", ""),
             "error": rec.get("error", "")})
-    from .io import write_csv_atomic
+    from ..io import write_csv_atomic
 
     write_csv_atomic(out_dir / "cases.csv", COLUMNS, rows)
     units = {"theta_te_prev_deg": "deg", "theta_te_deg": "deg", "theta_te_next_deg": "deg",
@@ -428,13 +428,13 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
                        {"units": units[col], "long_name": longs.get(col, col)})
         else:
             ds[col] = ("case", np.asarray(vals, dtype=str), {"long_name": col})
-    from . import __version__
-    from .io import git_hash
+    from .. import __version__
+    from ..io import git_hash
 
     ds.attrs.update({"title": "biofoil training sweep", "spec": json.dumps(spec.key()),
                      "biofoil_version": __version__, "git_hash": git_hash(),
                      "provenance": json.dumps(provenance)})
-    from .io import write_atomic_netcdf
+    from ..io import write_atomic_netcdf
 
     write_atomic_netcdf(ds, out_dir / "cases.nc")
     st = status(out_dir, p.cases)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from . import __version__
+from .. import __version__
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="2-D unsteady panel method for a biomimetic underwater vehicle.")
@@ -114,7 +114,7 @@ def _setup(quiet: bool, verbose: bool) -> _Out:
 
 def _write_text_atomic(path: Path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (io.write_text_atomic)."""
-    from .io import write_text_atomic
+    from ..io import write_text_atomic
 
     return write_text_atomic(path, text)
 
@@ -163,17 +163,17 @@ def run(case_file: Path = typer.Argument(..., help="TOML case file"),
         quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Run a case file and write its NetCDF time history."""
     out = _setup(quiet, verbose)
-    from .config import ConfigError, load_case
-    from .geometry import GeometryError
+    from ..body.geometry import GeometryError
+    from ..config import ConfigError, load_case
 
     try:
         case = load_case(case_file)
-        from .config import FreeCase
-        from .simulation import SimulationDiverged, make_flow, run_case
+        from ..config import FreeCase
+        from ..sim.simulation import SimulationDiverged, make_flow, run_case
 
         free = isinstance(case, FreeCase)
         if free:
-            from .freeswim import make_vehicle, run_free
+            from ..sim.freeswim import make_vehicle, run_free
 
             make_vehicle(case)  # geometry errors surface before any output
         else:
@@ -181,7 +181,7 @@ def run(case_file: Path = typer.Argument(..., help="TOML case file"),
     except (ConfigError, GeometryError, ValueError) as exc:
         _fail(str(exc))
     _check_writable(output)
-    from .io import record_dataset, summary, write_atomic_netcdf
+    from ..io import record_dataset, summary, write_atomic_netcdf
 
     sv = case.solver
     out.detail(f"{case_file}: {'free-swimming vehicle' if free else 'prescribed motion'}, "
@@ -257,7 +257,7 @@ def validate(names: list[str] | None = typer.Argument(  # noqa: UP007 (typer nee
              quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Run the named validation cases against their independent references."""
     out = _setup(quiet, verbose)
-    from .validation.cases import CASES, run_validation
+    from ..studies.validation.cases import CASES, run_validation
 
     for n in names or []:
         if n not in CASES:
@@ -327,7 +327,7 @@ def plot(netcdf: Path = typer.Argument(..., help="NetCDF written by `biofoil run
                        f"{'free-swimming' if 'theta_te' in ds else 'prescribed motion'}")
     except (OSError, ValueError, KeyError, TypeError) as exc:
         _fail(f"{netcdf}: not a readable NetCDF file ({exc.__class__.__name__}: {exc})")
-    from .io import atomic_path
+    from ..io import atomic_path
     from .plotting import plot_run
 
     try:  # drawn under a temporary name and renamed: never a half-written figure
@@ -348,7 +348,7 @@ def bench(json_out: bool = typer.Option(False, "--json", help="Print the figures
     out = _setup(quiet, verbose)
     if output is not None:
         _check_writable(output)
-    from .bench import run_bench
+    from ..studies.bench import run_bench
 
     def prog(msg):
         if verbose:
@@ -398,7 +398,7 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
     import os
     from concurrent.futures.process import BrokenProcessPool
 
-    from . import sweep as sw
+    from ..studies import sweep as sw
 
     out = _setup(quiet, verbose)
     if status_dir is not None:
@@ -431,7 +431,7 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
         _fail(f"--n-panels: must be an even number >= 8 (got {n_panels})")
     base_d = {}
     if base is not None:
-        from .config import ConfigError, load_toml
+        from ..config import ConfigError, load_toml
 
         try:
             base_all = load_toml(base)
@@ -454,7 +454,7 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
         cases = sw.random_cases(random, seed, max_deg=max_deg,
                                 t_cmd0=(lo, t_cmd0 + 0.6 * dt2))
     try:  # validate one case file before starting
-        from .config import ConfigError, parse_case
+        from ..config import ConfigError, parse_case
 
         parse_case(sw.case_dict(spec, cases[0]), f"{base}" if base else "sweep case")
     except ConfigError as exc:
@@ -475,7 +475,7 @@ def sweep(output: Path | None = typer.Option(None, "-o", "--output", help="Sweep
     where = (f"Dask at {scheduler}" if scheduler else "this process" if workers == 0
              else f"{workers or os.cpu_count()} local worker processes")
     out.detail(f"runs on {where}")
-    from . import __version__
+    from .. import __version__
 
     prov = {"command": "biofoil sweep " + ("--paper" if paper else f"--random {random} "
                                              f"--seed {seed}"), "biofoil_version": __version__}
@@ -542,9 +542,9 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
     import warnings
 
     out = _setup(quiet, verbose)
-    from .config import ConfigError, NavCase, load_case
-    from .controllers import ControllerContext, check_name, make_controller
-    from .navigation import ControllerError, Path2D, PathError
+    from ..config import ConfigError, NavCase, load_case
+    from ..control.controllers import ControllerContext, check_name, make_controller
+    from ..control.navigation import ControllerError, Path2D, PathError
 
     try:
         case = load_case(case_file)
@@ -572,10 +572,10 @@ def navigate(case_file: Path = typer.Argument(..., help="Navigation case file (T
                f"{mpath or 'shipped'} ({json.dumps(meta.get('hidden'))} hidden, training "
                f"data sha256 {str(meta.get('training_data_sha256', '?'))[:12]})")
     out.config(case.model_dump(mode="json"))
-    from .io import record_dataset, write_atomic_netcdf
-    from .navigation import navigate as run_nav
+    from ..control.navigation import navigate as run_nav
+    from ..io import record_dataset, write_atomic_netcdf
+    from ..sim.simulation import SimulationDiverged
     from .plotting import navigation_plots
-    from .simulation import SimulationDiverged
 
     case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
     status, message = "completed", ""
@@ -623,8 +623,8 @@ def train(table: Path = typer.Argument(..., help="Sweep directory (or its cases.
           quiet: bool = _QUIET, verbose: bool = _VERBOSE):
     """Train the paper's controller network on a sweep table (mirror-augmented)."""
     out = _setup(quiet, verbose)
-    from .network import ModelError
-    from .network import train as fit_network
+    from ..control.network import ModelError
+    from ..control.network import train as fit_network
 
     _check_writable(output)
     out.detail(f"training table {table}, seed {seed}")
@@ -667,8 +667,8 @@ def train_forward(sources: list[Path] = typer.Argument(  # noqa: B008 (typer nee
     import math
 
     out = _setup(quiet, verbose)
-    from . import forward
-    from .network import ModelError
+    from ..control import forward
+    from ..control.network import ModelError
 
     _check_writable(output)
     try:
@@ -711,9 +711,9 @@ def tune(controller: str = typer.Argument(..., help="los-pid | mpc"),
     """Tune a controller's gains on training paths that exclude the error-map arcs (a
     coordinate search; writes the gains file that biofoil ships as data/<name>.json)."""
     out = _setup(quiet, verbose)
-    from . import tuning
-    from .config import ConfigError
-    from .controllers import load_gains
+    from ..config import ConfigError
+    from ..control.controllers import load_gains
+    from ..studies import tuning
 
     if controller not in tuning.PARAMS:
         _fail(f"controller: can tune {', '.join(tuning.PARAMS)} (got {controller!r})")
@@ -770,11 +770,11 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
     import math
 
     out = _setup(quiet, verbose)
-    from . import errormap as em
+    from ..studies import errormap as em
 
     rs, vs = _floats(radii, "--radii"), _floats(speeds, "--speeds")
-    from .config import ConfigError
-    from .controllers import ControllerContext, make_controller
+    from ..config import ConfigError
+    from ..control.controllers import ControllerContext, make_controller
 
     ctrls = list(dict.fromkeys(c.strip() for c in controllers.split(",") if c.strip()))
     if not ctrls:
@@ -793,15 +793,15 @@ def errormap(output: Path = typer.Option(..., "-o", "--output", help="Output dir
     if workers is not None and workers < 0:
         _fail(f"--workers: must be >= 0 (got {workers})")
     if model is not None:
-        from .network import ModelError, load
+        from ..control.network import ModelError, load
 
         try:
             load(model)
         except ModelError as exc:
             _fail(str(exc))
     if forward_model is not None:
-        from .forward import load as load_forward
-        from .network import ModelError
+        from ..control.forward import load as load_forward
+        from ..control.network import ModelError
 
         try:
             load_forward(forward_model)

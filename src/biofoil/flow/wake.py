@@ -1,6 +1,6 @@
 """The shed wake: free point vortices, shedding from the wake panel, convection.
 
-Core module (numpy + numba kernels from :mod:`biofoil.singularities`).
+Core module (numpy + numba kernels from :mod:`biofoil.flow.singularities`).
 
 At the end of step k the wake panel (strength gamma_w Delta_k = Gamma_{k-1} - Gamma_k)
 becomes a point vortex placed at the panel midpoint advanced by the local velocity times dt
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .geometry import Panels
+from ..body.geometry import Panels
 from .panel import Instant
 from .singularities import (
     blob_velocity,

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .geometry import Panels
-from .kinematics import Pose
-from .panel import BodyMatrices
+from ..body.geometry import Panels
+from ..body.kinematics import Pose
+from ..flow.panel import BodyMatrices
 
 
 def added_mass(panels: Panels, mats: BodyMatrices, ref: np.ndarray, rho: float) -> np.ndarray:

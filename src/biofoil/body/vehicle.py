@@ -116,7 +116,7 @@ class VertebraBody:
         return np.ascontiguousarray(ramp5((mid - self.x1_c) / (self.x2_c - self.x1_c)))
 
     def _contour(self, theta_te: float) -> np.ndarray:
-        from . import singularities
+        from ..flow import singularities
 
         if not singularities._REFERENCE:
             val, der = self._spline_operators

@@ -1,18 +1,18 @@
 """Interchangeable navigation controllers (issue 8).
 
 A controller is any object with ``reset()`` and ``act(observation) -> theta_TE command
-[rad]`` (:class:`Controller`). :func:`biofoil.navigation.navigate` calls ``reset()`` once,
+[rad]`` (:class:`Controller`). :func:`biofoil.control.navigation.navigate` calls ``reset()`` once,
 then ``act`` at every sampling instant with the observation dict built by
-:func:`biofoil.navigation.observation` (its docstring lists every key, with units and
+:func:`biofoil.control.navigation.observation` (its docstring lists every key, with units and
 frames). The command is clipped to +-``max_te`` and reached by a linear ramp over
 Delta_T2 = 0.25 s (longer if the rate limit requires).
 
 Built in, by name (:func:`make_controller`, case key ``navigation.controller``):
 
-* ``"paper-nn"``: the paper's inverse network (:class:`biofoil.navigation.PaperController`).
+* ``"paper-nn"``: the paper's inverse network (:class:`biofoil.control.navigation.PaperController`).
 * ``"los-pid"``: line-of-sight guidance with a PID course loop (:class:`LosPid`, Fossen 2011).
 * ``"mpc"``: model-predictive control on a learned forward model (:class:`Mpc`,
-  :mod:`biofoil.forward`).
+  :mod:`biofoil.control.forward`).
 * ``"module:Class"``: a user class, imported and built with ``Class.from_context(context,
   **options)`` if it has that classmethod, else ``Class(**options)``.
 
@@ -32,7 +32,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .config import ConfigError
+from ..config import ConfigError
+from ..defaults import DATA_DIR
 
 BUILTIN = ("paper-nn", "los-pid", "mpc")
 _USER = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
@@ -40,7 +41,7 @@ _USER = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 
 @runtime_checkable
 class Controller(Protocol):
-    """What :func:`biofoil.navigation.navigate` needs from a controller."""
+    """What :func:`biofoil.control.navigation.navigate` needs from a controller."""
 
     def reset(self) -> None:
         """Forget any memory (called once before a run)."""
@@ -196,7 +197,7 @@ class LosPid:
 
     def act(self, obs: dict) -> float:
         """theta_TE command [rad] for an observation (the keys of
-        :func:`biofoil.navigation.observation`; uses chord, speed, cross_track, path_angle,
+        :func:`biofoil.control.navigation.observation`; uses chord, speed, cross_track, path_angle,
         course, omega, s, t, sampling_s and path or curvature)."""
         c = obs["chord"]
         V = max(obs["speed"], 1e-6)
@@ -238,7 +239,7 @@ GAIN_KEYS = {"los-pid": ("delta_c", "kp", "ki", "kd", "k_te", "preview_c"),
 
 def gains_path(controller: str) -> Path:
     """The shipped gains file of a tunable controller (biofoil/data/los_pid.json, mpc.json)."""
-    return Path(__file__).resolve().parent / "data" / f"{controller.replace('-', '_')}.json"
+    return DATA_DIR / f"{controller.replace('-', '_')}.json"
 
 
 def load_gains(controller: str, path: str | Path | None = None,
@@ -280,7 +281,7 @@ def load_los_pid_gains(path: str | Path | None = None) -> dict:
 # --------------------------------------------------------------------------------------------
 @dataclass
 class Mpc:
-    """Model-predictive control on the learned forward model (:mod:`biofoil.forward`).
+    """Model-predictive control on the learned forward model (:mod:`biofoil.control.forward`).
 
     At each sampling instant it chains the model over ``horizon`` steps of Delta_T2 for
     candidate sequences (u_1 for the first sampling interval, u_2 held after it), from a
@@ -386,7 +387,7 @@ class Mpc:
 
     def act(self, obs: dict) -> float:
         """theta_TE command [rad]: u_1 of the best sequence (see the class docstring) for an
-        observation of :func:`biofoil.navigation.observation` (it needs ``path``)."""
+        observation of :func:`biofoil.control.navigation.observation` (it needs ``path``)."""
         c, V = obs["chord"], max(obs["speed"], 1e-6)
         dt2 = self.model.dt2
         per = max(1, int(round(obs["sampling_s"] / dt2)))

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
+from ..defaults import DATA_DIR
 
 FEATURES = ["theta_te_deg", "k", "dy_bar", "dtheta_deg"]
 TARGET = "theta_te_next_deg"
@@ -64,7 +65,7 @@ class Network:
                 "y_mean": self.y_mean, "y_std": self.y_std, "meta": self.meta}
 
     def save(self, path: str | Path) -> Path:
-        from .io import write_text_atomic
+        from ..io import write_text_atomic
 
         return write_text_atomic(path, json.dumps(self.to_dict(), indent=1), suffix=".json")
 
@@ -109,7 +110,7 @@ def load(path: str | Path) -> Network:
 
 
 def shipped_model_path() -> Path:
-    return Path(__file__).resolve().parent / "data" / "paper_nn.json"
+    return DATA_DIR / "paper_nn.json"
 
 
 def load_shipped() -> Network:

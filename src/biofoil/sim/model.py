@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import singularities, wakepanel
-from .geometry import Panels
-from .kinematics import Pose
-from .loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
-from .panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
-from .wake import Wake, amalgamate, keep_out_of_body, shed_and_convect
+from ..body.geometry import Panels
+from ..body.kinematics import Pose
+from ..flow import singularities, wakepanel
+from ..flow.loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
+from ..flow.panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
+from ..flow.wake import Wake, amalgamate, keep_out_of_body, shed_and_convect
 
 
 def rotation(theta: float) -> np.ndarray:

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..control.navigation import arc_points
 from .sweep import _worker_init, read_case_file, write_case_file
 
 RADII = (2, 4, 8, 16, 32)
@@ -73,17 +74,10 @@ PAPER_CASES = {
 
 
 def _controller(name: str, case, model: str | None, forward_model: str | None):
-    from .controllers import ControllerContext, make_controller
+    from ..control.controllers import ControllerContext, make_controller
 
     m = model if name == "paper-nn" else forward_model if name == "mpc" else None
     return make_controller(name, ControllerContext.from_case(case, model=m))
-
-
-def arc_points(radius: float, length: float, spacing: float) -> np.ndarray:
-    """Points of an arc from the origin heading toward -x, turning toward +y."""
-    n = max(3, int(np.ceil(length / spacing)) + 1)
-    phi = np.linspace(0.0, length / radius, n)
-    return np.column_stack([-radius * np.sin(phi), radius * (1.0 - np.cos(phi))])
 
 
 def controller_fingerprint(name: str, model: str | None = None,
@@ -94,8 +88,8 @@ def controller_fingerprint(name: str, model: str | None = None,
     import hashlib
     import importlib.util
 
-    from . import forward, network
-    from .controllers import gains_path
+    from ..control import forward, network
+    from ..control.controllers import gains_path
 
     if name == "paper-nn":
         files = [model or network.shipped_model_path()]
@@ -119,8 +113,8 @@ def _fly(run: ArcRun | CaseRun, case, points, model: str | None,
     (None on divergence)."""
     import warnings
 
-    from .navigation import Path2D, navigate
-    from .simulation import SimulationDiverged
+    from ..control.navigation import Path2D, navigate
+    from ..sim.simulation import SimulationDiverged
 
     ctrl = _controller(run.controller, case, model, forward_model)
     out = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "ok",
@@ -146,7 +140,7 @@ def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
             forward_model: str | None = None) -> dict:
     """Fly one arc; the result record (rms/max error [c], completed, ...). ``model`` is the
     paper network's file, ``forward_model`` the MPC's (default: the shipped ones)."""
-    from .config import parse_case
+    from ..config import parse_case
 
     pts = arc_points(run.radius_c * chord, run.length_c * chord, 0.5 * chord)
     case = parse_case({"waypoints": {"points": pts.tolist()},
@@ -165,7 +159,7 @@ def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
 
 def run_case(run: CaseRun, model: str | None = None, forward_model: str | None = None) -> dict:
     """Fly one of the paper's sample cases; the result record."""
-    from .config import parse_case
+    from ..config import parse_case
 
     pc = PAPER_CASES[run.name]
     case = parse_case({"waypoints": {"points": pc["points"]}, "initial": {"speed": 1.0},
@@ -268,7 +262,7 @@ CASE_COLUMNS = ["controller", "case", "rms_error_c", "max_error_c", "completed",
 
 
 def _write_tables(out_dir: Path, rows: list[dict], stem: str, cols: list[str]) -> None:
-    from .io import write_csv_atomic, write_text_atomic
+    from ..io import write_csv_atomic, write_text_atomic
 
     write_csv_atomic(out_dir / f"{stem}.csv", cols, rows, extrasaction="ignore")
     write_text_atomic(out_dir / f"{stem}.json",
@@ -333,7 +327,7 @@ def _num(v) -> float | None:
 def write_comparison(rows: list[dict], out_dir: Path) -> list[Path]:
     """comparison.csv, comparison.md, comparison.json and comparison.png of a
     multi-controller run (see :func:`comparison`)."""
-    from .io import write_csv_atomic, write_text_atomic
+    from ..io import write_csv_atomic, write_text_atomic
 
 
     out_dir = Path(out_dir)

@@ -28,6 +28,7 @@ Each hot kernel has a NumPy reference (``*_np``) and a numba version; tests asse
 from __future__ import annotations
 
 import math
+import os
 import types
 
 import numpy as np
@@ -35,7 +36,21 @@ from numba import njit, prange
 
 TWO_PI = 2.0 * np.pi
 _JIT = dict(cache=True, fastmath=True, error_model="numpy")
-_REFERENCE = False  # True: the public kernels dispatch to their NumPy references (benchmarks)
+BACKENDS = ("numba", "numpy")
+
+
+def resolve_backend(backend: str | None = None) -> str:
+    """The backend to run: ``backend`` if given, else the environment variable
+    ``BIOFOIL_BACKEND`` (``numba`` | ``numpy``), else ``numba`` (the compiled kernels)."""
+    name = backend if backend is not None else os.environ.get("BIOFOIL_BACKEND", "numba")
+    name = name.strip().lower() or "numba"
+    if name not in BACKENDS:
+        raise ValueError(f"BIOFOIL_BACKEND / backend: {name!r} is not one of {BACKENDS}")
+    return name
+
+
+# True: the public kernels dispatch to their NumPy references
+_REFERENCE = resolve_backend() == "numpy"
 
 
 class reference_kernels:

@@ -1,6 +1,6 @@
 """The clock: run a prescribed-motion case step by step, record, stop on divergence.
 
-The model (:class:`biofoil.model.UnsteadyFlow`) only knows how to step; this module owns the
+The model (:class:`biofoil.sim.model.UnsteadyFlow`) only knows how to step; this module owns the
 time loop, the divergence checks and the record. The first instant solved is t = dt: at
 t = 0 the body starts impulsively from rest in fluid at rest with no circulation (Gamma_0 = 0).
 """
@@ -12,11 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kinematics as kin
-from .config import Case
-from .geometry import make_contour
+from ..body import kinematics as kin
+from ..body.geometry import make_contour
+from ..config import Case
+from ..flow.panel import SolverError
 from .model import StepResult, UnsteadyFlow
-from .panel import SolverError
 
 
 class SimulationDiverged(RuntimeError):

@@ -1,0 +1,1 @@
+"""Applications at the edge: the command line, the demo, plotting, the Gym environment."""

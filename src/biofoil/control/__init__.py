@@ -1,0 +1,1 @@
+"""Control: the paper's network, the forward model, controllers, waypoint navigation."""

@@ -1,0 +1,1 @@
+"""Studies: validation, training sweeps, the error map, tuning, benchmarks."""
