@@ -9,7 +9,8 @@ import pytest
 
 from biofoil.config import ConfigError, parse_case
 from biofoil.control import network
-from biofoil.control.navigation import PaperController, Path2D, PathError, navigate
+from biofoil.control.navigation import Path2D, PathError, navigate
+from biofoil.control.paper import PaperController
 from biofoil.defaults import DATA_DIR
 
 C = 0.612

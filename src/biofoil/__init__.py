@@ -27,7 +27,7 @@ _API = {
     "load_case": ("config", "load_case"), "parse_case": ("config", "parse_case"),
     "run_case": ("sim.simulation", "run_case"), "run_free": ("sim.freeswim", "run_free"),
     "navigate": ("control.navigation", "navigate"), "Path2D": ("control.navigation", "Path2D"),
-    "PaperController": ("control.navigation", "PaperController"),
+    "PaperController": ("control.paper", "PaperController"),
     "load_model": ("control.network", "load"),
     "shipped_model": ("control.network", "load_shipped"),
     "train": ("control.network", "train"), "run_sweep": ("studies.sweep", "run_sweep"),

@@ -89,8 +89,8 @@ def make_controller(name: str, context: ControllerContext | None = None,
     ctx = context or ControllerContext()
     opts = dict(options or {})
     if name == "paper-nn":
-        from .navigation import PaperController
         from .network import ModelError, load, load_shipped
+        from .paper import PaperController
 
         if opts:
             raise ConfigError(f"{key}: paper-nn takes no options (got {sorted(opts)})")

@@ -21,7 +21,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-DT2 = 0.25  # Delta_T2 of the training data [s]
+from ..defaults import PAPER
+from .paper import PaperController  # noqa: F401 (apps/demo.py imports it from here)
+
+DT2 = PAPER.dt2  # Delta_T2 of the training data [s]
 
 
 class PathError(ValueError):
@@ -151,26 +154,6 @@ class NavResult:
                 "duration_s": float(a["time"][-1]), "completed": bool(self.completed),
                 "n_commands": len(self.commands_deg),
                 "wake_fallback_steps": int(a["wake_fallback"].sum())}
-
-
-class PaperController:
-    """The paper's network controller (steps 1-5). ``act`` returns theta_TE,i+1 [rad]."""
-
-    name = "paper-nn"
-
-    def __init__(self, network, lookahead_s: float, chord: float):
-        self.net, self.lookahead, self.c = network, lookahead_s, chord
-
-    def reset(self):
-        pass
-
-    def act(self, obs: dict) -> float:
-        V = obs["speed"]
-        x = np.array([[np.degrees(obs["theta_te"]),
-                       (obs["theta_te"] - obs["theta_te_prev"]) * self.c / (V * DT2),
-                       obs["dy"] / (V * self.lookahead),
-                       np.degrees(obs["theta"] - obs["theta_prev"])]])
-        return float(np.radians(self.net.predict(x)[0]))
 
 
 def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: float,
