@@ -6,11 +6,15 @@ from __future__ import annotations
 
 import html
 import json
+import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+ANIMATION_FRAMES = 80
+SNAPSHOT_EVERY_S = 0.4   # body and wake snapshots [s]
+SAMPLING_S = 0.25        # controller sampling period [s]
 SQUARE = [[0.0, 0.0], [-4.896, 0.0], [-4.896, 4.896], [0.0, 4.896], [0.0, 0.0]]
 
 
@@ -24,6 +28,7 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
 
     def note(msg, frac):
         if progress:
@@ -35,19 +40,21 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     vrep = [r.to_dict() for r in val]
     (out / "validation.json").write_text(json.dumps(vrep, indent=1))
 
+    t_val = time.perf_counter() - t_start
     note("square navigation", 0.1)
     pts = SQUARE if not quick else [[0.0, 0.0], [-2.448, 0.0], [-3.672, 1.224]]
     t_max = 30.0 if not quick else 4.0
     case = parse_case({"waypoints": {"points": pts},
                        "navigation": {"max_time_s": t_max},
-                       "output": {"snapshot_times": list(np.arange(0.0, t_max, 0.4))}})
+                       "output": {"snapshot_times": list(np.arange(0.0, t_max, SNAPSHOT_EVERY_S))}})
     path = Path2D(case.waypoints.points)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = navigate(case, path, PaperController(load_shipped(), 1.0, case.body.chord),
-                       0.25, 1.0, t_max,
+                       SAMPLING_S, 1.0, t_max,
                        (lambda f: note("square navigation", 0.1 + 0.8 * f)) if progress
                        else None)
+    t_nav = time.perf_counter() - t_start - t_val
     summ = res.summary(case.body.chord)
     write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json")),
                         out / "navigation.nc")
@@ -55,17 +62,24 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     navigation_plots(res, case, out, title="paper case 2: square, shipped network")
     note("wake snapshot and animation", 0.9)
     wake_snapshot(res, case, out / "wake.png")
-    animate(res, case, out / "animation.gif")
-    write_index(out, vrep, summ)
+    animate(res, case, out / "animation.gif", ANIMATION_FRAMES)
+    info = {"wall_s": time.perf_counter() - t_start, "validation_s": t_val,
+            "navigation_s": t_nav, "steps": len(res.error_c), "dt_s": case.solver.dt,
+            "n_panels": case.body.n_panels, "chord_m": case.body.chord,
+            "backend": _backend(), "n_vortices": len(res.record.snapshots[-1][2]),
+            "t_last_snapshot_s": res.record.snapshots[-1][0],
+            "n_frames": min(len(res.record.snapshots), ANIMATION_FRAMES),
+            "snapshot_every_s": SNAPSHOT_EVERY_S, "sampling_s": SAMPLING_S, "quick": quick}
+    write_index(out, vrep, summ, info)
     note("done", 1.0)
     return {"validation_passed": all(r["passed"] for r in vrep), "navigation": summ,
             "output": str(out)}
 
 
 def wake_snapshot(res, case, path: Path) -> Path:
-    from .plotting import _plt
+    from .plotting import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     c = case.body.chord
     t, nodes, wake = res.record.snapshots[-1]
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -83,13 +97,13 @@ def wake_snapshot(res, case, path: Path) -> Path:
     return path
 
 
-def animate(res, case, path: Path, max_frames: int = 80) -> Path:
+def animate(res, case, path: Path, max_frames: int = ANIMATION_FRAMES) -> Path:
     """Animated GIF of body and wake from the snapshots (matplotlib + Pillow)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    from .plotting import _plt
+    from .plotting import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     c = case.body.chord
     snaps = res.record.snapshots
     if len(snaps) > max_frames:
@@ -118,31 +132,150 @@ def animate(res, case, path: Path, max_frames: int = 80) -> Path:
     return path
 
 
-def write_index(out: Path, vrep: list[dict], summ: dict) -> Path:
+def _backend() -> str:
+    """The kernels' backend (BIOFOIL_BACKEND), or "unknown" where it cannot be read."""
+    try:
+        from ..flow.singularities import resolve_backend
+
+        return resolve_backend()
+    except (ImportError, ValueError):
+        return "unknown"
+
+
+def sig(x, digits: int = 3) -> str:
+    """``x`` to ``digits`` significant digits, without float noise: 0.0763, 1.52, 2.91e-16."""
+    if isinstance(x, bool) or not isinstance(x, int | float | np.floating | np.integer):
+        return str(x)
+    if isinstance(x, int | np.integer):
+        return str(int(x))
+    if not np.isfinite(x):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def check_cells(quantity: str, measured, reference, deviation, tolerance) -> list[str]:
+    """Measured, reference, deviation and tolerance of a validation check with their units:
+    a quantity ending in "[unit]" carries it on every cell; a relative one ("(relative)" or a
+    ratio "a / b") gives deviation and tolerance in percent; the rest are dimensionless."""
+    q = quantity.rstrip()
+    if "[" in q and q.endswith("]"):
+        u = " " + q[q.rindex("[") + 1:-1]
+        return [sig(measured, 4) + u, sig(reference, 4) + u, sig(deviation, 2) + u,
+                sig(tolerance, 2) + u]
+    if "relative" in q or "/" in q:
+        return [sig(measured, 4), sig(reference, 4), sig(100 * deviation, 2) + " %",
+                sig(100 * tolerance, 2) + " %"]
+    return [sig(measured, 4), sig(reference, 4), sig(deviation, 2), sig(tolerance, 2)]
+
+
+def navigation_rows(summ: dict, chord: float) -> list[tuple[str, str, str]]:
+    """(what, value, unit) rows of the navigation summary, lengths in chords and millimetres,
+    speeds in m/s and chords per second."""
+    def length(v):
+        return f"{sig(v)} c ({sig(v * chord * 1e3)} mm)"
+
+    known = {
+        "rms_error_c": ("rms distance from the path", length),
+        "max_error_c": ("largest distance from the path", length),
+        "final_distance_c": ("distance from the last waypoint at the end", length),
+        "mean_speed": ("mean speed", lambda v: f"{sig(v)} m/s ({sig(v / chord)} c/s)"),
+        "duration_s": ("simulated time", lambda v: f"{sig(v)} s"),
+        "completed": ("reached the end of the path", lambda v: "yes" if v else "no"),
+        "n_commands": ("trailing-edge commands from the network", lambda v: sig(v)),
+        "wake_fallback_steps": ("steps on the wake-panel fallback", lambda v: sig(v)),
+    }
     rows = []
+    for k, v in summ.items():
+        what, fmt = known.get(k, (k, sig))
+        rows.append((what, fmt(v), k))
+    return rows
+
+
+def captions(info: dict, summ: dict) -> dict[str, str]:
+    """What each figure shows, a sentence or two under it."""
+    c = info.get("chord_m", 1.0)
+    return {
+        "trajectory.png": (
+            "Trajectory of the vehicle's centre of mass (red) along the cubic-spline path "
+            "(dashed) through the waypoints (+), flown by the shipped network, with the body "
+            f"outline at the start and the end; axes in chords (c = {sig(c)} m). "
+            "After the paper's Figs. 12-14."),
+        "error.png": (
+            "Distance from the path against time (time in chord lengths travelled), in "
+            f"chords; rms {sig(summ.get('rms_error_c', float('nan')))} c. "
+            "After the paper's Fig. 11a."),
+        "wake.png": (
+            f"The shed vortex wake at t = {sig(info.get('t_last_snapshot_s', float('nan')))} s: "
+            f"{info.get('n_vortices', '?')} Krasny blobs, red counter-clockwise, blue "
+            "clockwise, behind the body (blue); axes in chords."),
+        "animation.gif": (
+            f"Body and wake, {info.get('n_frames', '?')} frames at 8 frames/s from the "
+            f"snapshots taken every {sig(info.get('snapshot_every_s', float('nan')))} s."),
+        "cylinder.png": (
+            "Pressure coefficient Cp on a cylinder in an oscillating stream, 40 panels, at the "
+            "instant of the second period where it is furthest from the exact solution "
+            "(Eq. 7; solid line) against the angle around the surface in degrees."),
+        "plunge.png": (
+            "Lift coefficient Cy of the plunging NACA 0012 (A = 0.1 c, k = 1.5) against "
+            "time in chord lengths travelled, at each panel count of the convergence check."),
+    }
+
+
+def _run_line(info: dict) -> str:
+    if not info:
+        return ""
+    parts = [f"Run took {sig(info['wall_s'])} s wall time "
+             f"(validation {sig(info['validation_s'])} s, navigation "
+             f"{sig(info['navigation_s'])} s)",
+             f"{info['steps']} navigation steps of {sig(info['dt_s'])} s",
+             f"{info['n_panels']} body panels",
+             f"kernel backend {html.escape(str(info['backend']))}"]
+    if info.get("quick"):
+        parts.append("quick mode (shortened path)")
+    return "<p class=run>" + "; ".join(parts) + ".</p>"
+
+
+def write_index(out: Path, vrep: list[dict], summ: dict, info: dict | None = None) -> Path:
+    info = info or {}
+    rows = []
+    n_checks = n_pass = 0
     for case in vrep:
         for c in case["checks"]:
-            tag = ("pass" if c["passed"] else "FAIL") if c.get("gating", True) else "info"
+            gating = c.get("gating", True)
+            tag = ("pass" if c["passed"] else "FAIL") if gating else "info"
+            n_checks += gating
+            n_pass += gating and c["passed"]
+            cells = check_cells(c["quantity"], c["measured"], c["reference"], c["deviation"],
+                                c["tolerance"])
             rows.append(f"<tr><td>{html.escape(case['name'])}</td><td>"
-                        f"{html.escape(c['quantity'])}</td><td>{c['measured']:.5g}</td><td>"
-                        f"{c['reference']:.5g}</td><td>{c['deviation']:+.3g}</td><td>"
-                        f"{c['tolerance']:.3g}</td><td>{tag}</td></tr>")
-    nav = "".join(f"<tr><td>{html.escape(k)}</td><td>{v}</td></tr>" for k, v in summ.items())
+                        f"{html.escape(c['quantity'])}</td>"
+                        + "".join(f"<td>{html.escape(x)}</td>" for x in cells)
+                        + f"<td>{tag}</td></tr>")
+    nav = "".join(f"<tr><td>{html.escape(what)}</td><td>{html.escape(val)}</td></tr>"
+                  for what, val, _key in navigation_rows(summ, info.get("chord_m", 1.0)))
+    caps = captions(info, summ)
     figs = [f for f in ("trajectory.png", "error.png", "wake.png", "animation.gif",
                         "cylinder.png", "plunge.png") if (out / f).exists()]
-    imgs = "".join(f'<figure><img src="{f}" width="480"><figcaption>{f}</figcaption></figure>'
-                   for f in figs)
+    imgs = "".join(f'<figure><img src="{f}" width="480" alt="{f}"><figcaption><b>Figure '
+                   f"{i}.</b> {html.escape(caps.get(f, f))} <small>({f})</small>"
+                   "</figcaption></figure>" for i, f in enumerate(figs, start=1))
     page = f"""<!doctype html><html><head><meta charset="utf-8"><title>biofoil demo</title>
-<style>body{{font-family:sans-serif;margin:2em}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #ccc;padding:3px 8px}}figure{{display:inline-block;margin:8px}}</style>
+<style>body{{font-family:sans-serif;margin:2em;max-width:64em}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:3px 8px}}figure{{display:inline-block;margin:8px;
+width:480px;vertical-align:top}}figcaption{{font-size:90%}}.run{{color:#555}}</style>
 </head><body><h1>biofoil demo</h1>
 <p>The paper's square navigation case (case 2) with the shipped network, and a short
 validation summary. Data: <a href="navigation.nc">navigation.nc</a>,
 <a href="summary.json">summary.json</a>, <a href="validation.json">validation.json</a>.</p>
-<h2>Navigation</h2><table>{nav}</table>
+{_run_line(info)}
+<h2>Navigation</h2><table><tr><th>quantity</th><th>value</th></tr>{nav}</table>
 <h2>Figures</h2>{imgs}
-<h2>Validation (quick resolution)</h2><table><tr><th>case</th><th>quantity</th>
-<th>measured</th><th>reference</th><th>deviation</th><th>tolerance</th><th></th></tr>
+<h2>Validation (quick resolution)</h2>
+<p>{n_pass} of {n_checks} gating checks pass. Deviation is measured minus reference, as a
+percentage of the reference for relative quantities; a check passes when |deviation| &le;
+tolerance. Quantities without a unit are dimensionless.</p>
+<table><tr><th>case</th><th>quantity</th><th>measured</th><th>reference</th><th>deviation</th>
+<th>tolerance</th><th></th></tr>
 {''.join(rows)}</table></body></html>"""
     p = out / "index.html"
     p.write_text(page)

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (files only, no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -22,7 +23,7 @@ def validation_plots(results, out: Path) -> list[Path]:
     """One comparison figure per case that has series, plus a CSV per table."""
     from ..studies.validation import references as ref
 
-    plt = _plt()
+    plt = pyplot()
     out = Path(out)
     files: list[Path] = []
     for r in results:
@@ -70,7 +71,7 @@ def plot_run(netcdf: Path, out: Path) -> Path:
     (vortices coloured by sign), in chords; plus theta_TE and the lateral force over time."""
     import xarray as xr
 
-    plt = _plt()
+    plt = pyplot()
     with xr.open_dataset(netcdf, engine="h5netcdf") as ds:
         cfg = json.loads(ds.attrs.get("config", "{}"))
         c = float(cfg.get("body", {}).get("chord", 1.0))
@@ -119,7 +120,7 @@ def sweep_plot(out_dir: Path) -> Path:
     """The paper's Fig. 9: the (Delta x, Delta y) domain, unscaled [m] and scaled (Eq. 10)."""
     import xarray as xr
 
-    plt = _plt()
+    plt = pyplot()
     out_dir = Path(out_dir)
     with xr.open_dataset(out_dir / "cases.nc", engine="h5netcdf") as ds:
         ok = ds["status"].values == "ok"
@@ -146,7 +147,7 @@ def sweep_plot(out_dir: Path) -> Path:
 def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
     """Figs. 12-14 (waypoints, path, trajectory, outlines at start and end) and Fig. 11a
     (error against time), in chords."""
-    plt = _plt()
+    plt = pyplot()
     c = case.body.chord
     out_dir = Path(out_dir)
     rec = res.record
@@ -183,7 +184,7 @@ def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
 def errormap_plots(rows: list[dict], out_dir: Path) -> list[Path]:
     """Fig. 11b (rms error against R/c per speed) and Fig. 11a (the R/c = 16, V/c = 1.2
     trace)."""
-    plt = _plt()
+    plt = pyplot()
     out_dir = Path(out_dir)
     files = []
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
