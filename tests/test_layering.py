@@ -26,12 +26,10 @@ MAX_LINES = 450
 # Violations still being removed by the restructuring (issue [design]); this list only shrinks.
 KNOWN = {
     ("test_imports_point_down", "body/vehicle.py"),
-    ("test_imports_point_down", "control/forward.py"),
     *(("test_no_private_name_crosses_a_module", f) for f in (
-        "apps/demo.py", "body/vehicle.py", "flow/panel.py", "flow/wake.py", "sim/model.py",
-        "studies/errormap.py", "studies/tuning.py")),
+        "body/vehicle.py", "flow/panel.py", "flow/wake.py", "sim/model.py")),
     *(("test_no_file_over_limit", f) for f in (
-        "apps/cli.py", "control/controllers.py", "flow/panel.py", "flow/singularities.py")),
+        "apps/cli.py", "flow/panel.py", "flow/singularities.py")),
 }
 
 

@@ -1,7 +1,7 @@
 """The navigation error study (the paper's Fig. 11): circular arcs 20 chords long starting at
 the vehicle's initial position tangent to its heading, for several radii and speeds; rms and
-max perpendicular error. Run like the sweep: local pool or Dask, one atomic result file per
-run, resumable.
+max perpendicular error. Run like the sweep (:mod:`biofoil.studies.batch`): local pool or
+Dask, one atomic result file per run, resumable.
 
 With several controllers (``biofoil errormap --controllers paper-nn,los-pid,mpc``) every
 controller flies the same arcs and the paper's three sample cases (:data:`PAPER_CASES`, the
@@ -12,7 +12,6 @@ and :func:`write_comparison` writes the side-by-side table (``comparison.csv``, 
 from __future__ import annotations
 
 import json
-import os
 import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -20,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from ..control.navigation import arc_points
-from .sweep import _worker_init, read_case_file, write_case_file
+from ..defaults import PAPER
+from . import batch
 
 RADII = (2, 4, 8, 16, 32)
 SPEEDS = (1.2, 1.7, 2.2)
@@ -33,9 +33,9 @@ class ArcRun:
     speed_c: float              # V / c [1/s]
     controller: str = "paper-nn"
     length_c: float = 20.0
-    sampling_s: float = 0.25
-    lookahead_s: float = 1.0
-    dt: float = 0.0025
+    sampling_s: float = PAPER.sampling_s
+    lookahead_s: float = PAPER.lookahead_s
+    dt: float = PAPER.dt
 
     @property
     def run_id(self) -> str:
@@ -48,7 +48,7 @@ class CaseRun:
 
     name: str                   # a key of PAPER_CASES
     controller: str = "paper-nn"
-    dt: float = 0.0025
+    dt: float = PAPER.dt
 
     @property
     def run_id(self) -> str:
@@ -136,7 +136,7 @@ def _fly(run: ArcRun | CaseRun, case, points, model: str | None,
     return out, res
 
 
-def run_arc(run: ArcRun, chord: float = 0.612, model: str | None = None,
+def run_arc(run: ArcRun, chord: float = PAPER.chord, model: str | None = None,
             forward_model: str | None = None) -> dict:
     """Fly one arc; the result record (rms/max error [c], completed, ...). ``model`` is the
     paper network's file, ``forward_model`` the MPC's (default: the shipped ones)."""
@@ -163,17 +163,18 @@ def run_case(run: CaseRun, model: str | None = None, forward_model: str | None =
 
     pc = PAPER_CASES[run.name]
     case = parse_case({"waypoints": {"points": pc["points"]}, "initial": {"speed": 1.0},
-                       "navigation": {"sampling_s": 0.25, "lookahead_s": 1.0,
+                       "navigation": {"sampling_s": PAPER.sampling_s,
+                                      "lookahead_s": PAPER.lookahead_s,
                                       "max_time_s": pc["max_time_s"],
                                       "controller": run.controller},
                        "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
     return _fly(run, case, pc["points"], model, forward_model)[0]
 
 
-def _job(run: ArcRun | CaseRun, path: str, model: str | None, init: bool = False,
-         forward_model: str | None = None) -> dict:
-    if init:
-        _worker_init(ignore_sigint=False)
+def run_record(run: ArcRun | CaseRun, model: str | None = None,
+               forward_model: str | None = None) -> dict:
+    """The result record of one run (a failing run recorded as failed) with the fingerprint
+    of its controller's files (the batch's job)."""
     try:
         rec = (run_case(run, model, forward_model) if isinstance(run, CaseRun)
                else run_arc(run, model=model, forward_model=forward_model))
@@ -181,8 +182,12 @@ def _job(run: ArcRun | CaseRun, path: str, model: str | None, init: bool = False
         rec = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "failed",
                "error": f"{exc.__class__.__name__}: {exc}"}
     rec["controller_sha256"] = controller_fingerprint(run.controller, model, forward_model)
-    write_case_file(Path(path), rec)
-    return {"run_id": rec["run_id"], "status": rec["status"]}
+    return rec
+
+
+def read_run_file(path: Path) -> dict | None:
+    """A run's record, or None if missing, half-written, corrupted or of another format."""
+    return batch.read_record(path, FORMAT)
 
 
 def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | None = None,
@@ -191,52 +196,24 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
     """Fly the runs not yet finished (a local pool of ``workers`` processes, 0 = serially
     here, or Dask at ``scheduler``), then write errormap.csv/.json (the arcs) and, if there
     are case runs, paper_cases.csv/.json; returns one row per run."""
+    batch.check_scheduler(scheduler)  # before any file is written
     out_dir = Path(out_dir)
     rdir = out_dir / "runs"
     rdir.mkdir(parents=True, exist_ok=True)
-    for stale in rdir.glob(".tmp-*"):  # temporaries of a killed run's atomic writes
-        stale.unlink(missing_ok=True)
     prints = {c: controller_fingerprint(c, model, forward_model)
               for c in {r.controller for r in runs}}
-    # not yet flown, failed, or flown with other gains / models than now
-    todo = [r for r in runs if (rec := read_case_file(rdir / f"{r.run_id}.json")) is None
-            or rec.get("status") != "ok" or rec.get("controller_sha256") != prints[r.controller]]
-    n0 = len(runs) - len(todo)
-    if progress:
-        progress(n0, len(runs))
-    if todo:
-        if scheduler is not None:
-            from dask.distributed import Client, as_completed
+    want = {rdir / f"{r.run_id}.json": prints[r.controller] for r in runs}
 
-            client = Client(scheduler) if isinstance(scheduler, str) else scheduler
-            futs = [client.submit(_job, r, str(rdir / f"{r.run_id}.json"), model, True,
-                                  forward_model, pure=False) for r in todo]
-            for k, _ in enumerate(as_completed(futs), start=1):
-                if progress:
-                    progress(n0 + k, len(runs))
-            if isinstance(scheduler, str):
-                client.close()
-        elif workers == 0 or len(todo) == 1:
-            for k, r in enumerate(todo, start=1):
-                _job(r, str(rdir / f"{r.run_id}.json"), model, False, forward_model)
-                if progress:
-                    progress(n0 + k, len(runs))
-        else:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor, as_completed
+    def finished(path: Path) -> bool:  # not flown, failed, or flown with other files than now
+        rec = read_run_file(path)
+        return (rec is not None and rec.get("status") == "ok"
+                and rec.get("controller_sha256") == want[path])
 
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
-                                     mp_context=mp.get_context("spawn"),
-                                     initializer=_worker_init) as ex:
-                futs = [ex.submit(_job, r, str(rdir / f"{r.run_id}.json"), model, False,
-                                  forward_model) for r in todo]
-                for k, f in enumerate(as_completed(futs), start=1):
-                    f.result()
-                    if progress:
-                        progress(n0 + k, len(runs))
+    jobs = [batch.Job((r, model, forward_model), rdir / f"{r.run_id}.json") for r in runs]
+    batch.run_batch(run_record, jobs, workers, scheduler, progress, finished=finished)
     rows = []
     for r in runs:
-        rec = read_case_file(rdir / f"{r.run_id}.json") or {"status": "missing"}
+        rec = read_run_file(rdir / f"{r.run_id}.json") or {"status": "missing"}
         where = ({"case": r.name} if isinstance(r, CaseRun)
                  else {"radius_c": r.radius_c, "speed_c": r.speed_c})
         rows.append({"controller": r.controller, **where,

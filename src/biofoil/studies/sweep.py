@@ -1,5 +1,6 @@
 """Training data: trailing-edge deflection-schedule sweeps (the paper's Figs. 7 and 9, Eqs. 9-12)
-run on a local process pool or a Dask cluster, resumable, one file per finished case.
+run on a local process pool or a Dask cluster (:mod:`biofoil.studies.batch`), resumable, one
+file per finished case.
 
 A case is three commanded angles (theta_TE,i-1, theta_TE,i, theta_TE,i+1) reached by linear
 ramps at the command times t_{i-1}, t_i, t_{i+1} (Delta_T2 apart; from 0 one Delta_T2 before
@@ -22,15 +23,15 @@ mirror: the paper's 7^3 = 343 schedules leave (343 + 1) / 2 = 172 unique simulat
 
 from __future__ import annotations
 
-import hashlib
 import json
-import os
-import signal
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from ..defaults import PAPER
+from . import batch
 
 FORMAT = 1  # case-file format version
 
@@ -39,12 +40,12 @@ FORMAT = 1  # case-file format version
 class SweepSpec:
     """Everything shared by the cases of a sweep (the paper's values by default)."""
 
-    t_cmd0: float = 0.5          # t_{i-1} [s]
-    dt2: float = 0.25            # Delta_T2 [s], spacing of the commands
-    dt1: float = 1.0             # Delta_T1 [s], look-ahead of Eq. 10
-    dt: float = 0.0025           # solver time step [s]
-    n_panels: int = 40
-    chord: float = 0.612
+    t_cmd0: float = PAPER.t_cmd0  # t_{i-1} [s]
+    dt2: float = PAPER.dt2        # Delta_T2 [s], spacing of the commands
+    dt1: float = PAPER.dt1        # Delta_T1 [s], look-ahead of Eq. 10
+    dt: float = PAPER.dt          # solver time step [s]
+    n_panels: int = PAPER.n_panels
+    chord: float = PAPER.chord
     base: dict = field(default_factory=dict)  # extra case-file sections ([vehicle], [solver]...)
 
     @property
@@ -195,66 +196,34 @@ def mirror_record(rec: dict, case: CaseSpec) -> dict:
 
 
 # --------------------------------------------------------------------------------------------
-# Files: one per simulated case, written atomically, checksummed
+# Files: one per simulated case, written atomically, checksummed (studies.batch job files)
 # --------------------------------------------------------------------------------------------
-def _checksum(payload: dict) -> str:
-    body = json.dumps(payload, sort_keys=True).encode()
-    return hashlib.sha256(body).hexdigest()
-
-
 def write_case_file(path: Path, rec: dict) -> None:
     """Atomic write (temporary file in the same folder, fsync, rename) with a checksum."""
-    from ..io import write_text_atomic
-
-    payload = {"record": rec, "sha256": _checksum(rec)}
-    write_text_atomic(path, json.dumps(payload), suffix=".json", fsync=True)
+    batch.write_record(path, rec)
 
 
 def read_case_file(path: Path) -> dict | None:
     """The record, or None if missing, half-written, corrupted or of another format."""
-    try:
-        payload = json.loads(path.read_text())
-        rec = payload["record"]
-        if payload["sha256"] != _checksum(rec) or rec.get("format") != FORMAT:
-            return None
-        return rec
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
+    return batch.read_record(path, FORMAT)
 
 
 # --------------------------------------------------------------------------------------------
 # The sweep
 # --------------------------------------------------------------------------------------------
-def _worker_init(ignore_sigint: bool = True):
-    """Sweep workers run single-threaded kernels (two pools of threads on two cores run
-    slower than one); local pool workers leave Ctrl-C to the parent."""
-    import numba
-
-    numba.set_num_threads(1)
-    try:  # and single-threaded BLAS: its idle threads spin against the other workers
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover (a dependency of scikit-learn)
-        pass
-    if ignore_sigint:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _run_one(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
+def case_record(spec: SweepSpec, case: CaseSpec) -> dict:
+    """The record of one canonical case, a failing case recorded as failed (the batch's job)."""
     try:
-        rec = simulate(spec, case)
+        return simulate(spec, case)
     except Exception as exc:  # a failing case is recorded, the others go on
-        rec = {"format": FORMAT, "case_id": case.case_id, "case": asdict(case),
-               "status": "failed", "error": f"{exc.__class__.__name__}: {exc}",
-               "mirrored_from": ""}
-    write_case_file(Path(path), rec)
-    return {"case_id": rec["case_id"], "status": rec["status"]}
+        return {"format": FORMAT, "case_id": case.case_id, "case": asdict(case),
+                "status": "failed", "error": f"{exc.__class__.__name__}: {exc}",
+                "mirrored_from": ""}
 
 
-def _run_one_in_worker(spec: SweepSpec, case: CaseSpec, path: str) -> dict:
-    _worker_init(ignore_sigint=False)  # Dask runs tasks in worker threads
-    return _run_one(spec, case, path)
+def _finished(path: Path) -> bool:
+    rec = read_case_file(path)
+    return rec is not None and rec["status"] == "ok"
 
 
 @dataclass
@@ -305,6 +274,7 @@ def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: in
     """Simulate the canonical cases not yet finished (failed ones are retried), then build the
     table. ``workers`` = 0 runs serially in this process; ``scheduler`` ('tcp://host:port' or
     a dask Client) runs on a Dask cluster."""
+    batch.check_scheduler(scheduler)  # before any file is written
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     p = plan(cases)
@@ -318,61 +288,9 @@ def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: in
                              "use another output directory")
     else:
         _write_json_atomic(meta_path, meta)
-    # half-written case files of a killed run (the atomic write's temporaries) are stale
-    for stale in (out_dir / "cases").glob(".tmp-*"):
-        stale.unlink(missing_ok=True)
-    todo = []
-    for cid, c in p.canonical.items():
-        rec = read_case_file(case_path(out_dir, cid))
-        if rec is None or rec["status"] != "ok":
-            todo.append(c)
-    n_total = len(p.canonical)
-    n_done0 = n_total - len(todo)
-    if progress:
-        progress(n_done0, n_total)
-    if todo:
-        if scheduler is not None:
-            _run_dask(todo, spec, out_dir, scheduler, progress, n_done0, n_total)
-        elif workers == 0 or len(todo) == 1:
-            for i, c in enumerate(todo):
-                _run_one(spec, c, str(case_path(out_dir, c.case_id)))
-                if progress:
-                    progress(n_done0 + i + 1, n_total)
-        else:
-            _run_pool(todo, spec, out_dir, workers or os.cpu_count() or 1, progress, n_done0,
-                      n_total)
+    jobs = [batch.Job((spec, c), case_path(out_dir, cid)) for cid, c in p.canonical.items()]
+    batch.run_batch(case_record, jobs, workers, scheduler, progress, finished=_finished)
     return build_table(out_dir, p, spec, provenance or {})
-
-
-def _run_pool(todo, spec, out_dir, workers, progress, n0, n):
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                             initializer=_worker_init) as ex:
-        futs = [ex.submit(_run_one, spec, c, str(case_path(out_dir, c.case_id))) for c in todo]
-        for k, f in enumerate(as_completed(futs), start=1):
-            f.result()
-            if progress:
-                progress(n0 + k, n)
-
-
-def _run_dask(todo, spec, out_dir, scheduler, progress, n0, n):
-    from dask.distributed import Client, as_completed
-
-    client = scheduler if not isinstance(scheduler, str) else Client(scheduler)
-    try:
-        futs = [client.submit(_run_one_in_worker, spec, c, str(case_path(out_dir, c.case_id)),
-                              pure=False) for c in todo]
-        for k, _ in enumerate(as_completed(futs), start=1):
-            if progress:
-                progress(n0 + k, n)
-        for f in futs:
-            f.result()
-    finally:
-        if isinstance(scheduler, str):
-            client.close()
 
 
 def _write_json_atomic(path: Path, obj) -> None:

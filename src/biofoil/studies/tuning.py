@@ -23,7 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-C = 0.612
+from ..defaults import PAPER
+from . import batch
+
+C = PAPER.chord
 
 
 @dataclass(frozen=True)
@@ -69,7 +72,7 @@ BOUNDS = {"kd": (0.0, 2.0), "preview_c": (0.0, 2.0), "disturbance_gain": (0.0, 1
 INTEGER = {"horizon"}
 
 
-def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = 0.0025,
+def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = PAPER.dt,
              chord: float = C) -> dict:
     """Fly one training path with a controller; rms/max error [c], completed."""
     import warnings
@@ -90,7 +93,7 @@ def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = 0.002
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = navigate(case, path, ctrl, 0.25, 1.0, t_max)
+            res = navigate(case, path, ctrl, PAPER.sampling_s, PAPER.lookahead_s, t_max)
     except SimulationDiverged as exc:
         return {"path": tp.name, "status": "failed", "error": str(exc), "rms_error_c": 1.0,
                 "max_error_c": 1.0, "completed": False}
@@ -98,13 +101,6 @@ def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = 0.002
     return {"path": tp.name, "status": "ok", "rms_error_c": s["rms_error_c"],
             "max_error_c": s["max_error_c"], "completed": s["completed"],
             "wall_s": time.perf_counter() - start}
-
-
-def _job(args):
-    from .sweep import _worker_init
-
-    _worker_init()
-    return run_path(*args)
 
 
 def score(results: list[dict]) -> float:
@@ -115,29 +111,21 @@ def score(results: list[dict]) -> float:
 
 
 def evaluate(controller: str, options: dict, paths=TRAINING_PATHS, workers: int = 2,
-             dt: float = 0.0025, pool=None) -> tuple[float, list[dict]]:
-    """(score, per-path results) of one parameter set."""
-    args = [(tp, controller, options, dt) for tp in paths]
-    if pool is not None:
-        res = list(pool.map(_job, args))
-    elif workers <= 1:
-        res = [run_path(*a) for a in args]
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
-            res = list(ex.map(_job, args))
+             dt: float = PAPER.dt, pool=None) -> tuple[float, list[dict]]:
+    """(score, per-path results) of one parameter set: the paths flown on ``pool`` (see
+    :func:`biofoil.studies.batch.process_pool`), else on ``workers`` local processes (1 or
+    fewer: serially here)."""
+    jobs = [batch.Job((tp, controller, options, dt)) for tp in paths]
+    res = batch.run_batch(run_path, jobs, workers=workers if workers > 1 else 0, pool=pool)
     return score(res), res
 
 
 def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers: int = 2,
-         dt: float = 0.0025, progress=None) -> dict:
+         dt: float = PAPER.dt, progress=None) -> dict:
     """Coordinate search from ``start`` (see the module docstring); writes ``out`` (JSON:
     the best gains, the training paths, every evaluation) after each evaluation and returns
     it."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
+    from contextlib import nullcontext
 
     from .. import __version__
     from ..io import git_hash, write_text_atomic
@@ -157,10 +145,7 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
     def save():
         write_text_atomic(out, json.dumps(doc, indent=1), suffix=".json")
 
-    from contextlib import nullcontext
-
-    ctx = (ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) if workers > 1
-           else nullcontext())
+    ctx = batch.process_pool(workers) if workers > 1 else nullcontext()
     with ctx as pool:
         def ev(g):
             t0 = time.perf_counter()

@@ -1,0 +1,248 @@
+"""One batch runner for the studies (sweeps, error maps, tuning): a list of jobs, each a call
+of one top-level function, run serially in this process, on a local process pool or on a Dask
+cluster, with a progress callback.
+
+A job with a ``path`` is resumable: its result (a JSON record) is written there atomically
+(a temporary in the same folder, fsync, one rename) with a checksum, so a killed run leaves
+either a finished file or a stale ``.tmp-*`` temporary, never a half-written result. On a
+rerun the stale temporaries are removed, finished jobs are skipped and failed, missing,
+half-written or corrupted ones are run again. A job without a path just returns its result.
+
+Workers (:func:`init_worker`) run single-threaded kernels and BLAS; local pool workers leave
+Ctrl-C to the parent, and on an error or an interrupt the parent stops them (none outlives
+it). Dask is optional (``pip install 'biofoil[dask]'``) and imported only when a scheduler is
+given.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import signal
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+DASK_HINT = "pip install 'biofoil[dask]'"
+_ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(\d{1,5})")
+
+
+class DaskMissing(ImportError, ValueError):
+    """A scheduler was given but dask.distributed is not installed (a ValueError too, so the
+    command line reports it in one line like its other input errors)."""
+
+
+@dataclass(frozen=True)
+class Job:
+    """One call ``fn(*args)``; with a ``path`` its record is kept there (resumable)."""
+
+    args: tuple = ()
+    path: Path | None = None
+
+
+# --------------------------------------------------------------------------------------------
+# Job files: one JSON record per finished job, written atomically, checksummed
+# --------------------------------------------------------------------------------------------
+def checksum(rec: dict) -> str:
+    return hashlib.sha256(json.dumps(rec, sort_keys=True).encode()).hexdigest()
+
+
+def write_record(path: str | Path, rec: dict) -> None:
+    """``{"record": rec, "sha256": ...}`` to ``path`` atomically (fsync before the rename)."""
+    from ..io import write_text_atomic
+
+    payload = {"record": rec, "sha256": checksum(rec)}
+    write_text_atomic(path, json.dumps(payload), suffix=".json", fsync=True)
+
+
+def read_record(path: str | Path, fmt: int | None = None) -> dict | None:
+    """The record of a job file, or None if missing, half-written, corrupted or (``fmt``
+    given) of another ``format``."""
+    try:
+        payload = json.loads(Path(path).read_text())
+        rec = payload["record"]
+        if payload["sha256"] != checksum(rec) or (fmt is not None and rec.get("format") != fmt):
+            return None
+        return rec
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def finished_ok(path: Path) -> bool:
+    """The default test of a finished job: a valid file whose record has status "ok"."""
+    rec = read_record(path)
+    return rec is not None and rec.get("status") == "ok"
+
+
+def remove_stale(folder: str | Path) -> None:
+    """Remove the temporaries (``.tmp-*``) a killed run's atomic writes left in ``folder``."""
+    for stale in Path(folder).glob(".tmp-*"):
+        stale.unlink(missing_ok=True)
+
+
+# --------------------------------------------------------------------------------------------
+# Workers
+# --------------------------------------------------------------------------------------------
+_READY = False  # this process is a pool worker set up by init_worker
+
+
+def init_worker(ignore_sigint: bool = True) -> None:
+    """Set up a worker: single-threaded compiled kernels (two pools of threads on two cores
+    run slower than one) and single-threaded BLAS (its idle threads spin against the other
+    workers); ``ignore_sigint`` leaves Ctrl-C to the parent (local pool workers)."""
+    global _READY
+    import numba
+
+    numba.set_num_threads(1)
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:  # pragma: no cover (a dependency of scikit-learn)
+        pass
+    if ignore_sigint:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        _READY = True
+
+
+def _call(fn: Callable, args: tuple, path: str | None, where: str = ""):
+    """Run one job (in this process, ``where`` "", a pool worker, "pool", or a Dask worker,
+    "dask") and keep its record."""
+    if where == "dask":
+        init_worker(ignore_sigint=False)  # Dask runs tasks in worker threads
+    elif where == "pool" and not _READY:  # a pool made elsewhere, without the initializer
+        init_worker()
+    rec = fn(*args)
+    if path is not None:
+        write_record(path, rec)
+    return rec
+
+
+def check_scheduler(scheduler) -> None:
+    """A one-line ValueError unless ``scheduler`` is None, a Dask client or an address of the
+    form tcp://HOST:PORT; a :class:`DaskMissing` if one is given and Dask is not installed.
+    Called before any file is written."""
+    if scheduler is None:
+        return
+    if isinstance(scheduler, str):
+        m = _ADDRESS.fullmatch(scheduler.strip())
+        if m is None or not 0 < int(m.group(3)) < 65536:
+            raise ValueError(f"--scheduler: expected an address tcp://HOST:PORT, got "
+                             f"{scheduler!r}")
+    _distributed()
+
+
+def _distributed():
+    try:
+        import dask.distributed as dd
+    except ImportError as exc:
+        raise DaskMissing(f"running on a Dask scheduler needs Dask: {DASK_HINT}",
+                          name="distributed") from exc
+    return dd
+
+
+def process_pool(workers: int):
+    """A local pool of ``workers`` spawned processes set up by :func:`init_worker`, to run
+    several batches on (``run_batch(..., pool=...)``); use it as a context manager."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                               initializer=init_worker)
+
+
+def stop_pool(ex) -> None:
+    """Cancel a pool's queued jobs and terminate its workers now (on an error or an
+    interrupt: the workers ignore Ctrl-C and would otherwise finish every queued job)."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(5)
+
+
+# --------------------------------------------------------------------------------------------
+# The runner
+# --------------------------------------------------------------------------------------------
+def run_batch(fn: Callable, jobs: Sequence[Job], workers: int | None = None, scheduler=None,
+              progress: Callable[[int, int], None] | None = None, finished=finished_ok,
+              pool=None) -> list:
+    """Run ``fn(*job.args)`` for every job not yet finished; returns the results in the order
+    of ``jobs`` (None for a job skipped as finished).
+
+    ``fn`` is a top-level function (it is pickled to the workers) returning the job's record;
+    a job with a ``path`` has its record written there atomically, and is skipped when
+    ``finished(path)`` is true (default: a valid record with status "ok"); the stale
+    temporaries in the jobs' folders are removed first. Where: ``scheduler`` (an address
+    tcp://HOST:PORT or a dask Client) runs on Dask; else ``pool`` (see :func:`process_pool`);
+    else ``workers`` = 0 (or a single job) serially in this process, otherwise a local pool of
+    ``workers`` processes (default: all cores). ``progress(done, total)`` is called once
+    before and after every finished job. An exception of ``fn`` stops the batch and is
+    raised here (the finished jobs are kept)."""
+    check_scheduler(scheduler)
+    for folder in dict.fromkeys(Path(j.path).parent for j in jobs if j.path is not None):
+        remove_stale(folder)
+    todo = [i for i, j in enumerate(jobs) if j.path is None or not finished(Path(j.path))]
+    n = len(jobs)
+    n0 = n - len(todo)
+    results: list = [None] * n
+    if progress:
+        progress(n0, n)
+    if not todo:
+        return results
+    calls = [(fn, jobs[i].args, None if jobs[i].path is None else str(jobs[i].path))
+             for i in todo]
+    if scheduler is not None:
+        outs = _run_dask(calls, scheduler, progress, n0, n)
+    elif pool is not None:
+        outs = _run_pool(pool, calls, progress, n0, n)
+    elif workers == 0 or len(todo) == 1:
+        outs = []
+        for k, c in enumerate(calls, start=1):
+            outs.append(_call(*c))
+            if progress:
+                progress(n0 + k, n)
+    else:
+        with process_pool(workers or os.cpu_count() or 1) as ex:
+            outs = _run_pool(ex, calls, progress, n0, n)
+    for i, out in zip(todo, outs, strict=True):
+        results[i] = out
+    return results
+
+
+def _run_pool(ex, calls, progress, n0, n) -> list:
+    from concurrent.futures import as_completed
+
+    try:
+        futs = [ex.submit(_call, *c, "pool") for c in calls]
+        for k, f in enumerate(as_completed(futs), start=1):
+            f.result()
+            if progress:
+                progress(n0 + k, n)
+        return [f.result() for f in futs]
+    except BaseException:
+        stop_pool(ex)
+        raise
+
+
+def _run_dask(calls, scheduler, progress, n0, n) -> list:
+    dd = _distributed()
+    client = dd.Client(scheduler) if isinstance(scheduler, str) else scheduler
+    futs = []
+    try:
+        futs = [client.submit(_call, *c, "dask", pure=False) for c in calls]
+        for k, _ in enumerate(dd.as_completed(futs), start=1):
+            if progress:
+                progress(n0 + k, n)
+        return [f.result() for f in futs]
+    except BaseException:
+        if futs:
+            client.cancel(futs)
+        raise
+    finally:
+        if isinstance(scheduler, str):
+            client.close()
