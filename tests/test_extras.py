@@ -14,8 +14,6 @@ import sys
 import tomllib
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 BLOCKED = ("gymnasium", "dask", "distributed")
 PREAMBLE = ("import sys\n"
@@ -130,9 +128,8 @@ def test_envs_message_is_one_line():
     assert "\n" not in msg and "biofoil[rl]" in msg, msg
 
 
-@pytest.mark.xfail(strict=False, reason="the Dask scheduler path's message naming "
-                   "biofoil[dask] is being added to studies/sweep.py (issue [design])")
 def test_sweep_on_a_scheduler_without_dask_names_the_dask_extra(tmp_path):
+    """A usage error (exit 2, one line naming the extra), not a traceback."""
     p = _py(CLI, "sweep", "--random", "1", "--scheduler", "tcp://127.0.0.1:1", "-o",
             tmp_path / "sw", timeout=60)
     assert p.returncode == 2, p.stderr
