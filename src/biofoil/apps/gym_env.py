@@ -242,6 +242,7 @@ class WaypointEnv(gym.Env):
         drawn or fixed), on the fixed path or one drawn from the seeded family.
         ``options`` may hold "path" (waypoints [m], inertial) and "speed_c" [chords/s] for
         this episode only. Returns (observation, info)."""
+        from ..sim.clock import Simulation
         from ..sim.freeswim import Swimmer
 
         super().reset(seed=seed)
@@ -268,6 +269,7 @@ class WaypointEnv(gym.Env):
         self.path = path
         case = self.case.model_copy(update={"initial": ini.model_copy(update={"speed": V})})
         self.swimmer = sw = Swimmer(case)
+        self._sim = Simulation(sw, 2**62, checks=sw.checks(), after=[self._track])
         self._t_max = (self.max_time_s if self.max_time_s is not None
                        else 1.5 * path.length / max(V, 1e-6))
         self._s_hint = path.project(self._xy())[0]
@@ -276,7 +278,7 @@ class WaypointEnv(gym.Env):
         self._diverged, self._cause, self._completed, self._lost = False, "", False, False
         self._traj = [self._xy()]
         self._target = self._xy()
-        sw.schedule = type(sw.schedule)((sw.t,), (sw.theta_te(),))
+        sw.command(type(sw.schedule)((sw.t,), (sw.theta_te(),)))
         self._obs = self._observe()
         return self._obs.copy(), self._info()
 
@@ -294,23 +296,15 @@ class WaypointEnv(gym.Env):
         a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
         if not math.isfinite(a):
             raise ValueError(f"WaypointEnv.step: action: not finite ({action!r})")
-        sw, c, path = self.swimmer, self.chord, self.path
+        sw, c = self.swimmer, self.chord
         cmd, now, t0 = a * self.max_te, sw.theta_te(), sw.t
         ramp = abs(cmd - now) / self.max_rate
         if self.ramp == "interval":
             ramp = max(self.control_interval_s, ramp)
-        sw.schedule = (Schedule((t0, t0 + ramp), (now, cmd)) if ramp > 0
-                       else Schedule((t0,), (now,)))
+        sw.command(Schedule((t0, t0 + ramp), (now, cmd)) if ramp > 0
+                   else Schedule((t0,), (now,)))
         try:
-            for _ in range(self.n_sub):
-                sw.step(record=False)
-                X = self._xy()
-                self._traj.append(X)
-                # the body moves a small fraction of a chord per solver step
-                self._s_hint = path.project(X, self._s_hint, c)[0]
-                if self._at_end(X):
-                    self._completed = True
-                    break
+            self._sim.run(self.n_sub)
         except SimulationDiverged as exc:
             self._diverged, self._cause, self._done = True, str(exc), True
             return self._obs.copy(), -self.diverge_penalty, True, False, self._info()
@@ -327,6 +321,16 @@ class WaypointEnv(gym.Env):
         truncated = (not terminated) and sw.t >= self._t_max - 1e-9
         self._done = terminated or truncated
         return obs.copy(), float(reward), terminated, truncated, self._info()
+
+    def _track(self, sim) -> None:
+        """After each solver step (a clock hook): the trajectory, the tracked arc length (the
+        body moves a small fraction of a chord per step), the stop at the path's end."""
+        X = self._xy()
+        self._traj.append(X)
+        self._s_hint = self.path.project(X, self._s_hint, self.chord)[0]
+        if self._at_end(X):
+            self._completed = True
+            sim.stop("completed")
 
     # ----------------------------------------------------------------------------------------
     def _xy(self) -> np.ndarray:

@@ -163,7 +163,9 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     then ``act(observation(...))`` -> theta_TE command [rad] every ``sampling_s`` [s]. A
     non-finite command raises :class:`ControllerError`."""
     from ..body.vehicle import Schedule
+    from ..sim.clock import Simulation
     from ..sim.freeswim import Swimmer
+    from ..sim.record import wake_array
 
     sw = Swimmer(case)
     c = case.body.chord
@@ -174,55 +176,62 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     lag = max(1, int(round(DT2 / dt)))
     n_max = int(round(max_time_s / dt))
     controller.reset()
-    res = NavResult(sw.rec, path)
+    recorders = sw.recorders(every=1)
+    res = NavResult(recorders[0].result(), path)
     hist_theta, hist_te = [sw.state.theta], [sw.theta_te()]
-    s_hint = path.project(np.array([sw.state.x, sw.state.y]))[0]
     tight = path.tight_segments(2.0 * c)
     if tight:
         warnings.warn(f"path segments {tight} turn tighter than 2 chords; the vehicle may "
                       "not follow them", stacklevel=2)
     errors = []
-    k = 0
-    while k < n_max:
-        st = sw.state
-        X = np.array([st.x, st.y])
-        s_now, _ = path.project(X, s_hint, 4.0 * c)
-        s_hint = s_now
+    nav = {"s_hint": path.project(np.array([sw.state.x, sw.state.y]))[0], "s_now": 0.0}
+
+    def where(sim) -> None:
+        """Before each step: the closest path point; stop at the path's end."""
+        X = np.array([sw.state.x, sw.state.y])
+        s_now, _ = path.project(X, nav["s_hint"], 4.0 * c)
+        nav["s_hint"] = nav["s_now"] = s_now
         if s_now >= path.length - 0.05 * c or (path.length - s_now < 0.5 * c and
                                                 np.hypot(*(X - path.point(path.length)))
                                                 < 0.5 * c):
             res.completed = True
-            break
-        if k % per == 0:
-            i_prev = max(0, len(hist_theta) - 1 - lag)
-            obs = observation(sw, path, s_now, lookahead_s, hist_theta[i_prev], hist_te[i_prev],
-                              sampling_s)
-            raw = controller.act(obs)
-            try:
-                cmd = float(raw)
-            except (TypeError, ValueError):
-                cmd = float("nan")
-            if not np.isfinite(cmd):
-                raise ControllerError(f"controller {getattr(controller, 'name', controller)!r}"
-                                      f" returned {raw!r} at t = {sw.t:g} s, expected a "
-                                      "finite trailing-edge command [rad]")
-            cmd = float(np.clip(cmd, -max_te, max_te))
-            now = sw.theta_te()
-            ramp = max(DT2, abs(cmd - now) / max_rate)
-            t0 = sw.t
-            sw.schedule = Schedule((t0, t0 + ramp), (now, cmd))
-            res.t_sample.append(t0)
-            res.commands_deg.append(float(np.degrees(cmd)))
-        sw.step()
-        k += 1
+            sim.stop("completed")
+
+    def steer(sim) -> None:
+        """Every sampling interval: observe, ask the controller, ramp to its command."""
+        i_prev = max(0, len(hist_theta) - 1 - lag)
+        obs = observation(sw, path, nav["s_now"], lookahead_s, hist_theta[i_prev],
+                          hist_te[i_prev], sampling_s)
+        raw = controller.act(obs)
+        try:
+            cmd = float(raw)
+        except (TypeError, ValueError):
+            cmd = float("nan")
+        if not np.isfinite(cmd):
+            raise ControllerError(f"controller {getattr(controller, 'name', controller)!r}"
+                                  f" returned {raw!r} at t = {sw.t:g} s, expected a "
+                                  "finite trailing-edge command [rad]")
+        cmd = float(np.clip(cmd, -max_te, max_te))
+        now = sw.theta_te()
+        ramp = max(DT2, abs(cmd - now) / max_rate)
+        t0 = sw.t
+        sw.command(Schedule((t0, t0 + ramp), (now, cmd)))
+        res.t_sample.append(t0)
+        res.commands_deg.append(float(np.degrees(cmd)))
+
+    def track(sim) -> None:
+        """After each step: the histories the controller and the error need."""
         hist_theta.append(sw.state.theta)
         hist_te.append(sw.theta_te())
-        errors.append(path.project(np.array([sw.state.x, sw.state.y]), s_hint, 4.0 * c)[1] / c)
+        errors.append(path.project(np.array([sw.state.x, sw.state.y]), nav["s_hint"],
+                                   4.0 * c)[1] / c)
         if progress:
-            progress(min(s_now / path.length, 1.0))
-    sw.rec.snapshots.append((sw.t, sw.outline(),
-                             np.column_stack([sw.flow.wake.pos, sw.flow.wake.gamma])))
-    res.record = sw.finish()
+            progress(min(nav["s_now"] / path.length, 1.0))
+
+    Simulation(sw, n_max, recorders=recorders, checks=sw.checks(), before=[where],
+               after=[track], controller=steer, sampling_steps=per).run()
+    res.record = recorders[0].finish()
+    res.record.snapshots.append((sw.t, sw.outline(), wake_array(sw.flow.wake)))
     res.error_c = np.asarray(errors) if errors else np.zeros(1)
     X = np.array([sw.state.x, sw.state.y])
     res.final_distance_c = float(np.hypot(*(X - path.point(path.length))) / c)

@@ -1,5 +1,6 @@
-"""The clock for the free-swimming vehicle: deform the body by the TE schedule, solve the flow,
-integrate the rigid-body dynamics with the chosen coupling, record, stop on divergence.
+"""The free-swimming vehicle as a model of the clock (``sim.clock``): deform the body by the TE
+schedule, solve the flow, integrate the rigid-body dynamics with the chosen coupling, shed
+and convect. Recording and the divergence checks are the clock's.
 
 Step k (t_k = k dt), after the paper's procedure:
 1. body shape at theta_TE(t_k) (matrices rebuilt only when it changes) and its deformation
@@ -14,42 +15,21 @@ velocity in fluid at rest; it flies freely for the first dt.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..body.vehicle import Schedule, VertebraBody
 from ..config import FreeCase
-from ..flow.panel import SolverError
-from ..flow.wake import fluid_impulse
+from .clock import Simulation, StepOutput
 from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_difference
-from .model import UnsteadyFlow
-from .simulation import Record, SimulationDiverged, amalgamation
+from .model import UnsteadyFlow, rotation
+from .record import FreeRecord, SnapshotRecorder, VehicleRecorder
+from .simulation import amalgamation
 
 
 def neutral_span(mass: float, rho: float, area: float) -> float:
     """Span [m] at which the vehicle is neutrally buoyant: mass = rho * area * span."""
     return mass / (rho * area)
-
-
-@dataclass
-class FreeRecord(Record):
-    """A Record with the vehicle's extra histories and snapshots."""
-
-    span: float = 1.0
-    theta_te: list = field(default_factory=list)
-    impulse_x: list = field(default_factory=list)   # body + fluid impulse, whole span [N s]
-    impulse_y: list = field(default_factory=list)
-    snapshots: list = field(default_factory=list)  # (t, outline (N+1, 2), wake (M, 3))
-    added_mass_body: np.ndarray | None = None      # whole span, about the cg, undeformed
-
-    def coefficients(self) -> dict[str, np.ndarray]:
-        """cx, cy, cm of the whole vehicle: F / (q_ref c span), M / (q_ref c^2 span)."""
-        a = self.arrays()
-        q = 0.5 * self.rho * self.u_ref**2
-        return {"cx": a["fx"] / (q * self.chord * self.span),
-                "cy": a["fy"] / (q * self.chord * self.span),
-                "cm": a["moment"] / (q * self.chord**2 * self.span)}
 
 
 def make_vehicle(case: FreeCase):
@@ -78,9 +58,9 @@ def snapshot_times(case: FreeCase) -> np.ndarray:
 
 
 class Swimmer:
-    """The free vehicle stepped by the clock: deform, solve, integrate, shed. The trailing-edge
-    schedule may be changed between steps (controllers do), and :meth:`step` advances one dt.
-    The record fills as it goes; a divergence raises SimulationDiverged with it."""
+    """The free vehicle, the model contract of ``sim.clock``: :meth:`step` advances one dt
+    through the phases of the paper's Fig. 2 and returns a ``StepOutput``; it records,
+    checks and writes nothing (the clock does). Controllers steer with :meth:`command`."""
 
     def __init__(self, case: FreeCase):
         self.case = case
@@ -94,9 +74,6 @@ class Swimmer:
                                  wake_fallback=s.wake_fallback == "kinematic",
                                  amalgamation=amalgamation(s, c))
         self.coupling = COUPLINGS[case.vehicle.coupling]
-        self.rec = FreeRecord(c, case.u_ref, s.rho, case.vehicle.cg_c, span=self.span)
-        self.rec.added_mass_body = self.span * added_mass(self.flow.body_panels,
-                                                          self.flow.mats, self.ref, s.rho)
         self.dt = s.dt
         self.k = 0
         st0 = initial_state(case)
@@ -104,7 +81,6 @@ class Swimmer:
         self.state = RigidState(st0.x + self.dt * st0.u, st0.y + self.dt * st0.v, st0.theta,
                                 st0.u, st0.v, 0.0)
         self.v_max = s.max_speed_factor * max(case.initial.speed, 1e-3)
-        self.snaps = list(snapshot_times(case))
         self._u_hist: list[np.ndarray] = []
         self._ma: tuple[int, np.ndarray] | None = None
 
@@ -116,74 +92,85 @@ class Swimmer:
     def theta_te(self, t: float | None = None) -> float:
         return self.schedule.angle(self.t if t is None else t)
 
-    def step(self, record: bool = True) -> None:
-        """One time step from ``self.t``."""
-        self.k += 1
-        k, t, dt, s = self.k, self.k * self.dt, self.dt, self.case.solver
+    def command(self, schedule: Schedule) -> None:
+        """Steer: the trailing-edge schedule from now on (a controller's command)."""
+        self.schedule = schedule
+
+    def added_mass_body(self) -> np.ndarray:
+        """Added mass (3, 3) of the whole span about the centre of mass, current shape
+        (cached per shape: the body matrices change only when the body deforms)."""
+        flow = self.flow
+        if self._ma is None or self._ma[0] != flow.shape_version:
+            self._ma = (flow.shape_version, self.span * added_mass(
+                flow.body_panels, flow.mats, self.ref, flow.rho))
+        return self._ma[1]
+
+    def step(self) -> StepOutput:
+        """One dt from ``self.t``: deform -> place, solve, Eq. 5 loads -> couple -> shed and
+        convect. On return ``state`` is the body at t + dt."""
+        k = self.k + 1
+        t, dt = k * self.dt, self.dt
         flow, vb, state, span = self.flow, self.vb, self.state, self.span
+        # deform: the shape at theta_TE(t) and its deformation velocity
         th_te, rate = self.schedule.angle(t), self.schedule.rate(t)
         flow.set_shape(vb.contour(th_te))
-        try:
-            r = flow.solve(t, state, vb.contour_rate(th_te, rate))
-        except (SolverError, np.linalg.LinAlgError, FloatingPointError) as exc:
-            raise SimulationDiverged(k, t, str(exc), self.finish()) from None
+        # place, solve the N + 3 unknowns (the double iteration), Eq. 5 pressures and loads
+        r = flow.solve(t, state, vb.contour_rate(th_te, rate))
+        wake = flow.wake
         force = span * np.array([r.fx, r.fy])
         moment = span * r.moment
-        if self._ma is None or self._ma[0] != id(flow.mats):
-            self._ma = (id(flow.mats), span * added_mass(flow.body_panels, flow.mats, self.ref,
-                                                         s.rho))
+        # couple: the body dynamics with the added mass of the current shape
         self._u_hist = (self._u_hist + [state.body_velocity()])[-3:]
         dU = backward_difference(self._u_hist, dt)
-        if record:
-            rec = self.rec
-            rec.add(r, flow.wake.m)
-            rec.theta_te.append(th_te)
-            pf = span * fluid_impulse(r.panels, r.sol, flow.wake, s.rho)
-            rec.impulse_x.append(self.rigid.mass * state.u + pf[0])
-            rec.impulse_y.append(self.rigid.mass * state.v + pf[1])
-            # the recorded force is the whole vehicle's (per-span loads times the span)
-            rec.fx[-1], rec.fy[-1], rec.moment[-1] = force[0], force[1], moment
-        while self.snaps and self.snaps[0] <= t + 0.5 * dt:
-            self.snaps.pop(0)
-            self.rec.snapshots.append((t, r.panels.nodes.copy(),
-                                       np.column_stack([flow.wake.pos, flow.wake.gamma])))
-        self.state = new = self.coupling(state, self.rigid, force, moment, dt,
-                                         ma_body=self._ma[1], dU=dU)
+        new = self.coupling(state, self.rigid, force, moment, dt,
+                            ma_body=self.added_mass_body(), dU=dU)
+        # shed the wake panel's vortex and convect the wake
         flow.advance()
-        if not all(np.isfinite([new.x, new.y, new.theta, new.u, new.v, new.omega])):
-            raise SimulationDiverged(k, t, "non-finite body state", self.finish())
-        speed = float(np.hypot(new.u, new.v))
-        if speed > self.v_max:
-            raise SimulationDiverged(k, t, f"body speed {speed:.3g} m/s exceeds "
-                                     f"{s.max_speed_factor:g} x the initial speed",
-                                     self.finish())
+        self.k, self.state = k, new
+        return StepOutput(k, t, r, wake, new, {"theta_te": th_te,
+                                               "loads": (force[0], force[1], moment)})
+
+    def checks(self) -> list:
+        """The divergence checks of a free run (for the clock)."""
+        v_max, factor = self.v_max, self.case.solver.max_speed_factor
+
+        def finite_state(out: StepOutput) -> str:
+            s = out.state
+            ok = all(np.isfinite([s.x, s.y, s.theta, s.u, s.v, s.omega]))
+            return "" if ok else "non-finite body state"
+
+        def speed(out: StepOutput) -> str:
+            sp = float(np.hypot(out.state.u, out.state.v))
+            return (f"body speed {sp:.3g} m/s exceeds {factor:g} x the initial speed"
+                    if sp > v_max else "")
+
+        return [finite_state, speed]
+
+    def new_record(self) -> FreeRecord:
+        """An empty FreeRecord for this vehicle (added mass of the starting shape)."""
+        case, s = self.case, self.case.solver
+        rec = FreeRecord(case.body.chord, case.u_ref, s.rho, case.vehicle.cg_c, span=self.span)
+        rec.added_mass_body = self.added_mass_body().copy()
+        return rec
+
+    def recorders(self, every: int = 1) -> list:
+        """The vehicle's recorders: histories every ``every`` steps, snapshots at the case's
+        times."""
+        rec = self.new_record()
+        return [VehicleRecorder(rec, self, every),
+                SnapshotRecorder(rec, snapshot_times(self.case), self.dt)]
 
     def outline(self) -> np.ndarray:
         """Inertial body outline (N+1, 2) at the current state and deflection."""
-        from .model import rotation
-
         R = rotation(self.state.theta)
         nodes = self.vb.contour(self.theta_te())
         return np.array([self.state.x, self.state.y]) + (nodes - self.ref) @ R.T
-
-    def finish(self) -> FreeRecord:
-        return _finish(self.rec, self.flow)
 
 
 def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None) -> FreeRecord:
     """Run a free-swimming case. Raises SimulationDiverged with the partial FreeRecord."""
     sw = Swimmer(case)
     n = int(round(case.solver.t_end / case.solver.dt))
-    every = case.output.every
-    for k in range(1, n + 1):
-        sw.step(record=(k % every == 0 or k == n))
-        if progress is not None:
-            progress(k, n)
-    return sw.finish()
-
-
-def _finish(rec: FreeRecord, flow: UnsteadyFlow) -> FreeRecord:
-    rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
-    rec.vortices_moved = flow.vortices_moved
-    rec.vortices_merged = flow.vortices_merged
-    return rec
+    recs = sw.recorders(case.output.every)
+    Simulation(sw, n, recorders=recs, checks=sw.checks(), progress=progress).run()
+    return recs[0].finish()

@@ -14,7 +14,7 @@ Core-level module: numpy / scipy / numba only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,6 +48,28 @@ class StepResult:
     gamma_wake: float       # wake panel + shed vortices [m^2/s]
 
 
+@dataclass
+class FlowState:
+    """The flow's state between steps (everything a step reads from the last one).
+
+    wake         the free vortices (inertial frame)
+    gamma_bound  Gamma_{k-1}, the last bound circulation [m^2/s] (Eq. 2b)
+    phi_hist     the last (up to 3) surface potentials, for Eq. 5's dphi/dt
+    guess_body   the last wake panel (Delta [m], angle in the body frame [rad]): the next
+                 Basu-Hancock iteration's starting guess
+    n_adv        steps advanced (the amalgamation's parity)
+    vortices_moved, vortices_merged   counters (wake.keep_out_of_body, wake.amalgamate)
+    """
+
+    wake: Wake = field(default_factory=Wake)
+    gamma_bound: float = 0.0
+    phi_hist: list = field(default_factory=list)
+    guess_body: tuple[float, float] | None = None
+    n_adv: int = 0
+    vortices_moved: int = 0
+    vortices_merged: int = 0
+
+
 class UnsteadyFlow:
     """The flow around one body.
 
@@ -75,15 +97,16 @@ class UnsteadyFlow:
         self.wake_fallback = bool(wake_fallback)
         # far-wake amalgamation (d_far [m], frac) or None (wake.amalgamate)
         self.amalgamation = amalgamation
-        self.vortices_merged = 0
-        self._n_adv = 0
-        self.wake = Wake()
-        self.vortices_moved = 0  # free vortices pushed out of the body so far (wake.py)
-        self.gamma_bound = 0.0
-        self._phi_hist: list[np.ndarray] = []
-        self._guess_body: tuple[float, float] | None = None  # (Delta, angle in body frame)
+        self.state = FlowState()
         self._last: StepResult | None = None
+        self.shape_version = 0
         self.set_shape(contour)
+
+    # the flow state, by name (FlowState holds it)
+    wake = property(lambda self: self.state.wake)
+    gamma_bound = property(lambda self: self.state.gamma_bound)
+    vortices_moved = property(lambda self: self.state.vortices_moved)
+    vortices_merged = property(lambda self: self.state.vortices_merged)
 
     # -- shape ----------------------------------------------------------------------------
     def set_shape(self, contour: np.ndarray) -> None:
@@ -93,6 +116,7 @@ class UnsteadyFlow:
         if getattr(self, "_contour", None) is not None and np.array_equal(contour, self._contour):
             return
         self._contour = contour.copy()
+        self.shape_version += 1
         self.body_panels = Panels.from_nodes(contour)
         self.mats: BodyMatrices = body_matrices(self.body_panels)
 
@@ -127,18 +151,19 @@ class UnsteadyFlow:
     def solve(self, t: float, pose: Pose, shape_velocity: np.ndarray | None = None) -> StepResult:
         """On return: the N + 3 unknowns satisfy no penetration, Kelvin and the unsteady Kutta
         condition; Cp by Eq. 5 and the loads per unit span are computed."""
+        st = self.state
         body = self.place(pose, shape_velocity)
-        self.wake, moved = keep_out_of_body(self.wake, body.panels, self.core)
-        self.vortices_moved += moved
+        st.wake, moved = keep_out_of_body(st.wake, body.panels, self.core)
+        st.vortices_moved += moved
         guess = None
-        if self._guess_body is not None:
-            guess = (self._guess_body[0], self._guess_body[1] + pose.theta)
-        sol = solve_instant(body, self.mats, self.wake.pos, self.wake.gamma, self.wake.beta,
-                            self.gamma_bound, self.dt, self.core, guess, self.lifting,
+        if st.guess_body is not None:
+            guess = (st.guess_body[0], st.guess_body[1] + pose.theta)
+        sol = solve_instant(body, self.mats, st.wake.pos, st.wake.gamma, st.wake.beta,
+                            st.gamma_bound, self.dt, self.core, guess, self.lifting,
                             self.tol, self.max_iter, self.wake_fallback)
-        self._phi_hist = (self._phi_hist + [sol.phi])[-3:]
+        st.phi_hist = (st.phi_hist + [sol.phi])[-3:]
         pan = body.panels
-        dpdt = dphi_dt(self._phi_hist, self.dt)
+        dpdt = dphi_dt(st.phi_hist, self.dt)
         if singularities._REFERENCE:
             cp = pressure_coefficient(sol.q, body.v_cp, dpdt, self.u_ref)
             fx, fy, m = integrate_loads(cp, pan.normal, pan.length, pan.mid,
@@ -148,7 +173,7 @@ class UnsteadyFlow:
                                                pan.length, pan.mid, pose.x, pose.y)
         qref = 0.5 * self.rho * self.u_ref**2
         res = StepResult(t, pose, pan, body.v_cp, sol, cp, qref * fx, qref * fy, qref * m,
-                         self.wake.circulation + sol.wake_panel_circulation)
+                         st.wake.circulation + sol.wake_panel_circulation)
         self._last = res
         return res
 
@@ -160,14 +185,15 @@ class UnsteadyFlow:
         res = self._last
         if res is None:
             raise RuntimeError("advance() before solve()")
-        self.wake = shed_and_convect(res.panels, res.sol, self.wake, self.core, self.dt)
-        self._n_adv += 1
+        st = self.state
+        st.wake = shed_and_convect(res.panels, res.sol, st.wake, self.core, self.dt)
+        st.n_adv += 1
         if self.amalgamation is not None:
             d_far, frac = self.amalgamation
-            self.wake, n = amalgamate(self.wake, np.array([res.pose.x, res.pose.y]), d_far,
-                                      frac, self._n_adv)
-            self.vortices_merged += n
-        self.gamma_bound = res.sol.gamma_bound
+            st.wake, n = amalgamate(st.wake, np.array([res.pose.x, res.pose.y]), d_far,
+                                    frac, st.n_adv)
+            st.vortices_merged += n
+        st.gamma_bound = res.sol.gamma_bound
         if self.lifting:
-            self._guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)
+            st.guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)
         self._last = None

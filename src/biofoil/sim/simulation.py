@@ -1,95 +1,24 @@
-"""The clock: run a prescribed-motion case step by step, record, stop on divergence.
-
-The model (:class:`biofoil.sim.model.UnsteadyFlow`) only knows how to step; this module owns the
-time loop, the divergence checks and the record. The first instant solved is t = dt: at
-t = 0 the body starts impulsively from rest in fluid at rest with no circulation (Gamma_0 = 0).
+"""A prescribed-motion case: the body (:class:`PrescribedBody`, the model contract of
+``sim.clock``) and :func:`run_case`, which drives it with the clock. The first instant solved
+is t = dt: at t = 0 the body starts impulsively from rest in fluid at rest with no circulation
+(Gamma_0 = 0).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..body import kinematics as kin
 from ..body.geometry import make_contour
 from ..config import Case
-from ..flow.panel import SolverError
-from .model import StepResult, UnsteadyFlow
+from .clock import Simulation, SimulationDiverged, StepOutput
+from .model import UnsteadyFlow
+from .record import FlowRecorder, Record
 
-
-class SimulationDiverged(RuntimeError):
-    """A run that stopped: carries the step, the time, the cause and the partial record."""
-
-    def __init__(self, step: int, t: float, cause: str, record: Record):
-        super().__init__(f"diverged at step {step} (t = {t:.6g} s): {cause}")
-        self.step, self.t, self.cause, self.record = step, t, cause, record
-
-
-@dataclass
-class Record:
-    """Time histories (lists while running; :meth:`arrays` turns them into arrays)."""
-
-    chord: float
-    u_ref: float
-    rho: float
-    moment_point_c: float
-    time: list = field(default_factory=list)
-    x: list = field(default_factory=list)
-    y: list = field(default_factory=list)
-    theta: list = field(default_factory=list)
-    u: list = field(default_factory=list)
-    v: list = field(default_factory=list)
-    omega: list = field(default_factory=list)
-    fx: list = field(default_factory=list)
-    fy: list = field(default_factory=list)
-    moment: list = field(default_factory=list)
-    gamma_bound: list = field(default_factory=list)
-    gamma_wake: list = field(default_factory=list)
-    cp: list = field(default_factory=list)
-    panel_x: list = field(default_factory=list)
-    panel_y: list = field(default_factory=list)
-    iterations: list = field(default_factory=list)
-    residual_normal: list = field(default_factory=list)
-    residual_kutta: list = field(default_factory=list)
-    residual_wake: list = field(default_factory=list)
-    n_vortices: list = field(default_factory=list)
-    wake_fallback: list = field(default_factory=list)
-    final_wake: np.ndarray | None = None
-    vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
-    vortices_merged: int = 0  # far-wake amalgamations (wake.amalgamate)
-
-    def add(self, r: StepResult, n_vort: int) -> None:
-        p = r.pose
-        for name, val in (("time", r.t), ("x", p.x), ("y", p.y), ("theta", p.theta),
-                          ("u", p.u), ("v", p.v), ("omega", p.omega), ("fx", r.fx),
-                          ("fy", r.fy), ("moment", r.moment),
-                          ("gamma_bound", r.sol.gamma_bound), ("gamma_wake", r.gamma_wake),
-                          ("iterations", r.sol.iterations),
-                          ("residual_normal", r.sol.residual_normal),
-                          ("residual_kutta", r.sol.residual_kutta),
-                          ("residual_wake", r.sol.residual_wake), ("n_vortices", n_vort),
-                          ("wake_fallback", float(r.sol.wake_fallback))):
-            getattr(self, name).append(val)
-        self.cp.append(r.cp.copy())
-        self.panel_x.append(r.panels.mid[:, 0].copy())
-        self.panel_y.append(r.panels.mid[:, 1].copy())
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        out = {}
-        for k, v in self.__dict__.items():
-            if isinstance(v, list) and k != "snapshots":
-                out[k] = np.asarray(v, dtype=float)
-        return out
-
-    def coefficients(self) -> dict[str, np.ndarray]:
-        """cx, cy per (q_ref c) and cm per (q_ref c^2), inertial axes, about the reference
-        point; q_ref = rho u_ref^2 / 2."""
-        a = self.arrays()
-        q = 0.5 * self.rho * self.u_ref**2
-        return {"cx": a["fx"] / (q * self.chord), "cy": a["fy"] / (q * self.chord),
-                "cm": a["moment"] / (q * self.chord**2)}
+__all__ = ["PrescribedBody", "Record", "SimulationDiverged", "make_flow", "make_motion",
+           "nonfinite", "reference_c", "run_case"]
 
 
 def make_motion(case: Case):
@@ -130,46 +59,55 @@ def make_flow(case: Case) -> UnsteadyFlow:
                         amalgamation=amalgamation(s, c))
 
 
+class PrescribedBody:
+    """A body whose pose is prescribed (``kinematics``): each step places it at ``motion``'s
+    pose at t, solves the flow (place, solve, Eq. 5 loads) and sheds and convects the wake.
+    The couple phase is the prescription itself."""
+
+    def __init__(self, flow: UnsteadyFlow, motion, dt: float):
+        self.flow, self.motion, self.dt = flow, motion, float(dt)
+        self.k = 0
+
+    @property
+    def t(self) -> float:
+        """Time the next step solves [s]."""
+        return (self.k + 1) * self.dt
+
+    def step(self) -> StepOutput:
+        k = self.k + 1
+        t = k * self.dt
+        pose = self.motion.pose(t)
+        r = self.flow.solve(t, pose)           # place, solve the N + 3 unknowns, Eq. 5 loads
+        wake = self.flow.wake
+        self.flow.advance()                    # shed and convect
+        self.k = k
+        return StepOutput(k, t, r, wake, pose, {})
+
+
 def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
              keep_flow: bool = False, flow: UnsteadyFlow | None = None) -> Record:
     """Run a prescribed-motion case (on ``flow`` if given, a fresh :func:`make_flow` else).
     Raises SimulationDiverged (with the partial record) if a step fails to converge or
     produces non-finite values."""
     flow = flow if flow is not None else make_flow(case)
-    motion = make_motion(case)
-    dt = case.solver.dt
-    n = int(round(case.solver.t_end / dt))
-    rec = Record(case.body.chord, case.u_ref, case.solver.rho, reference_c(case))
-    every = case.output.every
-    for k in range(1, n + 1):
-        t = k * dt
-        try:
-            r = flow.solve(t, motion.pose(t))
-        except (SolverError, np.linalg.LinAlgError, FloatingPointError) as exc:
-            rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
-            raise SimulationDiverged(k, t, str(exc), rec) from None
-        bad = _nonfinite(r)
-        if bad:
-            rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
-            raise SimulationDiverged(k, t, f"non-finite {bad}", rec)
-        if k % every == 0 or k == n:
-            rec.add(r, flow.wake.m)
-        flow.advance()
-        if progress is not None:
-            progress(k, n)
-    rec.final_wake = np.column_stack([flow.wake.pos, flow.wake.gamma])
-    rec.vortices_moved = flow.vortices_moved
-    rec.vortices_merged = flow.vortices_merged
+    body = PrescribedBody(flow, make_motion(case), case.solver.dt)
+    n = int(round(case.solver.t_end / case.solver.dt))
+    rec = FlowRecorder(Record(case.body.chord, case.u_ref, case.solver.rho, reference_c(case)),
+                       flow, case.output.every)
+    Simulation(body, n, recorders=[rec], checks=[nonfinite], progress=progress).run()
+    out = rec.finish()
     if keep_flow:
-        rec.flow = flow  # type: ignore[attr-defined]
-    return rec
+        out.flow = flow  # type: ignore[attr-defined]
+    return out
 
 
-def _nonfinite(r: StepResult) -> str:
+def nonfinite(out: StepOutput) -> str:
+    """Divergence check of a solved instant: the non-finite quantity, or ""."""
+    r = out.instant
     if not np.all(np.isfinite(r.cp)):
-        return "pressure coefficient"
+        return "non-finite pressure coefficient"
     if not (np.isfinite(r.fx) and np.isfinite(r.fy) and np.isfinite(r.moment)):
-        return "loads"
+        return "non-finite loads"
     if not np.isfinite(r.sol.gamma_bound):
-        return "bound circulation"
+        return "non-finite bound circulation"
     return ""

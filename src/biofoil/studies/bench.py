@@ -97,8 +97,8 @@ def step_time(ms, repeats, reference_max_m):
         wake = _synthetic_wake(m)
 
         def one(flow=flow, wake=wake):
-            flow.wake = wake
-            flow._phi_hist = []
+            flow.state.wake = wake
+            flow.state.phi_hist = []
             flow.solve(0.0025, pose)
             flow.advance()
 
@@ -146,8 +146,8 @@ def deforming_step(repeats):
     def one():
         th = next(angles)
         flow.set_shape(vb.contour(th))
-        flow.wake = _synthetic_wake(0)
-        flow._phi_hist = []
+        flow.state.wake = _synthetic_wake(0)
+        flow.state.phi_hist = []
         flow.solve(0.0025, pose, vb.contour_rate(th, 1.0))
         flow.advance()
 

@@ -1,0 +1,162 @@
+"""What the clock records: time histories (:class:`Record`, :class:`FreeRecord`) and the
+recorders that fill them from each step's output (``sim.clock.Recorder``). Budgets and
+diagnostics (the impulse) are recorders too, never code inside the step.
+
+Orchestration level: numpy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..flow.wake import fluid_impulse
+from .clock import Recorder, StepOutput
+from .model import StepResult
+
+
+def wake_array(wake) -> np.ndarray:
+    """(M, 3) positions [m] and circulations [m^2/s] of the free vortices."""
+    return np.column_stack([wake.pos, wake.gamma])
+
+
+@dataclass
+class Record:
+    """Time histories (lists while running; :meth:`arrays` turns them into arrays)."""
+
+    chord: float
+    u_ref: float
+    rho: float
+    moment_point_c: float
+    time: list = field(default_factory=list)
+    x: list = field(default_factory=list)
+    y: list = field(default_factory=list)
+    theta: list = field(default_factory=list)
+    u: list = field(default_factory=list)
+    v: list = field(default_factory=list)
+    omega: list = field(default_factory=list)
+    fx: list = field(default_factory=list)
+    fy: list = field(default_factory=list)
+    moment: list = field(default_factory=list)
+    gamma_bound: list = field(default_factory=list)
+    gamma_wake: list = field(default_factory=list)
+    cp: list = field(default_factory=list)
+    panel_x: list = field(default_factory=list)
+    panel_y: list = field(default_factory=list)
+    iterations: list = field(default_factory=list)
+    residual_normal: list = field(default_factory=list)
+    residual_kutta: list = field(default_factory=list)
+    residual_wake: list = field(default_factory=list)
+    n_vortices: list = field(default_factory=list)
+    wake_fallback: list = field(default_factory=list)
+    final_wake: np.ndarray | None = None
+    vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
+    vortices_merged: int = 0  # far-wake amalgamations (wake.amalgamate)
+
+    def add(self, r: StepResult, n_vort: int, loads: tuple | None = None) -> None:
+        """Append one solved instant; ``loads`` (fx, fy, moment) replaces the instant's
+        per-span loads (the vehicle records its whole-span loads)."""
+        p = r.pose
+        fx, fy, moment = (r.fx, r.fy, r.moment) if loads is None else loads
+        for name, val in (("time", r.t), ("x", p.x), ("y", p.y), ("theta", p.theta),
+                          ("u", p.u), ("v", p.v), ("omega", p.omega), ("fx", fx),
+                          ("fy", fy), ("moment", moment),
+                          ("gamma_bound", r.sol.gamma_bound), ("gamma_wake", r.gamma_wake),
+                          ("iterations", r.sol.iterations),
+                          ("residual_normal", r.sol.residual_normal),
+                          ("residual_kutta", r.sol.residual_kutta),
+                          ("residual_wake", r.sol.residual_wake), ("n_vortices", n_vort),
+                          ("wake_fallback", float(r.sol.wake_fallback))):
+            getattr(self, name).append(val)
+        self.cp.append(r.cp.copy())
+        self.panel_x.append(r.panels.mid[:, 0].copy())
+        self.panel_y.append(r.panels.mid[:, 1].copy())
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {}
+        for k, v in self.__dict__.items():
+            if isinstance(v, list) and k != "snapshots":
+                out[k] = np.asarray(v, dtype=float)
+        return out
+
+    def coefficients(self) -> dict[str, np.ndarray]:
+        """cx, cy per (q_ref c) and cm per (q_ref c^2), inertial axes, about the reference
+        point; q_ref = rho u_ref^2 / 2."""
+        a = self.arrays()
+        q = 0.5 * self.rho * self.u_ref**2
+        return {"cx": a["fx"] / (q * self.chord), "cy": a["fy"] / (q * self.chord),
+                "cm": a["moment"] / (q * self.chord**2)}
+
+
+@dataclass
+class FreeRecord(Record):
+    """A Record with the vehicle's extra histories and snapshots."""
+
+    span: float = 1.0
+    theta_te: list = field(default_factory=list)
+    impulse_x: list = field(default_factory=list)   # body + fluid impulse, whole span [N s]
+    impulse_y: list = field(default_factory=list)
+    snapshots: list = field(default_factory=list)  # (t, outline (N+1, 2), wake (M, 3))
+    added_mass_body: np.ndarray | None = None      # whole span, about the cg, undeformed
+
+    def coefficients(self) -> dict[str, np.ndarray]:
+        """cx, cy, cm of the whole vehicle: F / (q_ref c span), M / (q_ref c^2 span)."""
+        a = self.arrays()
+        q = 0.5 * self.rho * self.u_ref**2
+        return {"cx": a["fx"] / (q * self.chord * self.span),
+                "cy": a["fy"] / (q * self.chord * self.span),
+                "cm": a["moment"] / (q * self.chord**2 * self.span)}
+
+
+class FlowRecorder(Recorder):
+    """Fills a :class:`Record` with every ``every``-th solved instant of ``flow``; on finish
+    (or a divergence) adds the final wake and the vortex counters."""
+
+    def __init__(self, rec: Record, flow, every: int = 1):
+        self.rec, self.flow, self.every = rec, flow, max(1, int(every))
+
+    def record(self, out: StepOutput) -> None:
+        self.rec.add(out.instant, out.wake.m, out.extra.get("loads"))
+
+    def finish(self) -> Record:
+        rec, flow = self.rec, self.flow
+        rec.final_wake = wake_array(flow.wake)
+        rec.vortices_moved = flow.vortices_moved
+        rec.vortices_merged = flow.vortices_merged
+        return rec
+
+    def result(self) -> Record:
+        return self.rec
+
+
+class VehicleRecorder(FlowRecorder):
+    """A FlowRecorder for the free vehicle: whole-span loads, theta_TE and the total impulse
+    of body plus fluid (``flow.wake.fluid_impulse`` of the instant's wake, whole span)."""
+
+    def __init__(self, rec: FreeRecord, swimmer, every: int = 1):
+        super().__init__(rec, swimmer.flow, every)
+        self.mass, self.span, self.rho = swimmer.rigid.mass, swimmer.span, swimmer.flow.rho
+
+    def record(self, out: StepOutput) -> None:
+        r, rec = out.instant, self.rec
+        super().record(out)
+        rec.theta_te.append(out.extra["theta_te"])
+        pf = self.span * fluid_impulse(r.panels, r.sol, out.wake, self.rho)
+        rec.impulse_x.append(self.mass * r.pose.u + pf[0])
+        rec.impulse_y.append(self.mass * r.pose.v + pf[1])
+
+
+class SnapshotRecorder(Recorder):
+    """Outline and wake at the requested times [s] (each kept at the first step within half a
+    dt of it), into ``rec.snapshots``."""
+
+    def __init__(self, rec: FreeRecord, times, dt: float):
+        self.rec, self.snaps, self.dt, self.every = rec, sorted(times), dt, 1
+
+    def record(self, out: StepOutput) -> None:
+        t = out.t
+        while self.snaps and self.snaps[0] <= t + 0.5 * self.dt:
+            self.snaps.pop(0)
+            self.rec.snapshots.append((t, out.instant.panels.nodes.copy(),
+                                       wake_array(out.wake)))
