@@ -16,7 +16,8 @@ V is the speed of the centre of mass, v_b its lateral velocity in body axes (y_b
 counter-clockwise from x_b, which runs from the nose to the tail, so forward motion gives
 dx_bar near -1) and omega the yaw rate (counter-clockwise positive).
 
-Training rows come from sweep directories (``biofoil sweep``): each case file holds the states
+Training rows come from sweep directories (``biofoil sweep``,
+:func:`biofoil.studies.training.build_table`): each case file holds the states
 at t_{i-1}, t_i, t_{i+1}, so a case gives two steps: t_i -> t_{i+1} with angles (prev, cur,
 next) and t_{i-1} -> t_i with (0, prev, cur) (the schedules start from 0 one Delta_T2 before
 t_{i-1}). The state at t_i + Delta_T1 (the command held for Delta_T1 - Delta_T2) is kept to
@@ -29,15 +30,14 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
-from ..defaults import DATA_DIR
-from .network import ModelError, read_json_object
+from ..defaults import DATA_DIR, PAPER
+from .mlp import MLP, MODEL_FORMAT, ModelError
 
 FEATURES = ["q", "vb_bar", "omega_bar", "te_prev", "te_cur", "te_next"]
 TARGETS = ["dx_bar", "dy_bar", "dtheta", "speed_ratio", "vb_bar_next", "omega_bar_next"]
@@ -57,75 +57,49 @@ DEFINITIONS = {
 }
 LATERAL_IN = [False, True, True, True, True, True]     # sign flips under the mirror
 LATERAL_OUT = [False, True, True, False, True, True]
-MODEL_FORMAT = 1
 KIND = "biofoil-forward-model"
 
 
 @dataclass
-class ForwardModel:
-    """A small tanh MLP with several outputs, evaluated with numpy."""
+class ForwardModel(MLP):
+    """An :class:`~biofoil.control.mlp.MLP` with the inputs FEATURES and the outputs TARGETS,
+    and the step and chord of its training data."""
 
-    weights: list[np.ndarray]
-    biases: list[np.ndarray]
-    x_mean: np.ndarray
-    x_std: np.ndarray
-    y_mean: np.ndarray
-    y_std: np.ndarray
-    dt2: float                  # Delta_T2 of one step [s]
-    chord: float                # chord of the training vehicle [m]
-    meta: dict
+    dt2: float = PAPER.dt2          # Delta_T2 of one step [s]
+    chord: float = PAPER.chord      # chord of the training vehicle [m]
+
+    what = "forward-model"
+    n_outputs = len(TARGETS)
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """Outputs (n, 6) in the order of TARGETS for inputs (n, 6) in the order of FEATURES."""
-        h = (np.atleast_2d(np.asarray(x, dtype=float)) - self.x_mean) / self.x_std
-        for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
-            h = np.tanh(h @ w + b)
-        return (h @ self.weights[-1] + self.biases[-1]) * self.y_std + self.y_mean
+        return super().predict(x)
 
-    def to_dict(self) -> dict:
+    def header(self) -> dict:
         return {"format": MODEL_FORMAT, "kind": KIND, "features": FEATURES, "targets": TARGETS,
-                "definitions": DEFINITIONS, "dt2": self.dt2, "chord": self.chord,
-                "weights": [w.tolist() for w in self.weights],
-                "biases": [b.tolist() for b in self.biases],
-                "x_mean": self.x_mean.tolist(), "x_std": self.x_std.tolist(),
-                "y_mean": self.y_mean.tolist(), "y_std": self.y_std.tolist(),
-                "meta": self.meta}
+                "definitions": DEFINITIONS, "dt2": self.dt2, "chord": self.chord}
 
-    def save(self, path: str | Path) -> Path:
-        """Write the model as JSON (atomically) and return the path."""
-        from ..io import write_text_atomic
+    @classmethod
+    def check_header(cls, d: dict, source) -> None:
+        if d.get("kind") != KIND:
+            raise ModelError(f"{source}: not a biofoil forward-model file (kind "
+                             f"{d.get('kind')!r})")
+        if d.get("format") != MODEL_FORMAT:
+            raise ModelError(f"{source}: forward-model format {d.get('format')!r}, this "
+                             f"biofoil reads {MODEL_FORMAT}")
+        if d["features"] != FEATURES or d["targets"] != TARGETS:
+            raise ModelError(f"{source}: model features/targets do not match {FEATURES} -> "
+                             f"{TARGETS}")
 
-        return write_text_atomic(path, json.dumps(self.to_dict(), indent=1), suffix=".json")
+    @classmethod
+    def extra_fields(cls, d: dict) -> dict:
+        return {"dt2": float(d["dt2"]), "chord": float(d["chord"])}
 
 
 def load(path: str | Path) -> ForwardModel:
-    """Load a forward-model file, raising :class:`~biofoil.control.network.ModelError`
+    """Load a forward-model file, raising :class:`~biofoil.control.mlp.ModelError`
     (one line)."""
-    path = Path(path)
-    d = read_json_object(path, "forward-model")
-    try:
-        if d.get("kind") != KIND:
-            raise ModelError(f"{path}: not a biofoil forward-model file (kind "
-                             f"{d.get('kind')!r})")
-        if d.get("format") != MODEL_FORMAT:
-            raise ModelError(f"{path}: forward-model format {d.get('format')!r}, this biofoil "
-                             f"reads {MODEL_FORMAT}")
-        if d["features"] != FEATURES or d["targets"] != TARGETS:
-            raise ModelError(f"{path}: model features/targets do not match {FEATURES} -> "
-                             f"{TARGETS}")
-        m = ForwardModel([np.asarray(w, float) for w in d["weights"]],
-                         [np.asarray(b, float) for b in d["biases"]],
-                         np.asarray(d["x_mean"], float), np.asarray(d["x_std"], float),
-                         np.asarray(d["y_mean"], float), np.asarray(d["y_std"], float),
-                         float(d["dt2"]), float(d["chord"]), d.get("meta", {}))
-        if m.predict(np.zeros((1, len(FEATURES)))).shape != (1, len(TARGETS)):
-            raise ValueError("output size")
-    except ModelError:
-        raise
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ModelError(f"{path}: corrupt forward-model file ({exc.__class__.__name__}: "
-                         f"{exc})") from None
-    return m
+    return ForwardModel.load(path)
 
 
 def shipped_model_path() -> Path:
@@ -144,93 +118,11 @@ def load_shipped() -> ForwardModel:
 
 
 # --------------------------------------------------------------------------------------------
-# Training data
+# Training data (the table is built from sweep directories by
+# :func:`biofoil.studies.training.build_table`)
 # --------------------------------------------------------------------------------------------
 TABLE_COLUMNS = ["source", "case_id", "step", *FEATURES, *TARGETS,
                  "chain_dx_bar", "chain_dy_bar", "chain_dtheta", "n_chain"]
-
-
-def _body(theta: float, d: np.ndarray) -> tuple[float, float]:
-    c, s = np.cos(theta), np.sin(theta)
-    return float(c * d[0] + s * d[1]), float(-s * d[0] + c * d[1])
-
-
-def _state_features(st: dict) -> tuple[float, float, float]:
-    V = float(np.hypot(st["u"], st["v"]))
-    _, vb = _body(st["theta"], np.array([st["u"], st["v"]]))
-    return V, vb / V, st["omega"]
-
-
-def _step_row(a: dict, b: dict, te: tuple[float, float, float], dt2: float,
-              chord: float) -> dict:
-    V, vb_bar, omega = _state_features(a)
-    Vb, vb_bar_b, omega_b = _state_features(b)
-    dxb, dyb = _body(a["theta"], np.array([b["x"] - a["x"], b["y"] - a["y"]]))
-    scale = V * dt2
-    return {"q": V * dt2 / chord, "vb_bar": vb_bar, "omega_bar": omega * chord / V,
-            "te_prev": te[0], "te_cur": te[1], "te_next": te[2],
-            "dx_bar": dxb / scale, "dy_bar": dyb / scale, "dtheta": b["theta"] - a["theta"],
-            "speed_ratio": Vb / V, "vb_bar_next": vb_bar_b, "omega_bar_next": omega_b * chord / Vb}
-
-
-def sweep_rows(sweep_dir: str | Path) -> list[dict]:
-    """Forward-model rows of one sweep directory (its simulated case files; mirrored cases
-    are not read, the mirror is added at training time). Two steps per case (see the module
-    docstring), plus, on the t_i step, the displacement to t_i + Delta_T1 with the command
-    held (``chain_*``, for checking chained predictions)."""
-    from ..studies.sweep import CaseSpec, plan, read_case_file
-
-    d = Path(sweep_dir)
-    meta_path = d / "sweep.json"
-    if not meta_path.is_file():
-        raise ModelError(f"{d}: not a sweep directory (no sweep.json)")
-    meta = json.loads(meta_path.read_text())
-    spec = meta["spec"]
-    dt2, dt1, chord = float(spec["dt2"]), float(spec["dt1"]), float(spec["chord"])
-    p = plan([CaseSpec(**c) for c in meta["cases"]])
-    rows = []
-    for cid, case in sorted(p.canonical.items()):
-        rec = read_case_file(d / "cases" / f"{cid}.json")
-        if rec is None or rec.get("status") != "ok":
-            continue
-        st = rec["states"]
-        pr, cu, nx = (np.radians(case.prev_deg), np.radians(case.cur_deg),
-                      np.radians(case.next_deg))
-        r1 = _step_row(st["cur"], st["next"], (pr, cu, nx), dt2, chord)
-        V = float(np.hypot(st["cur"]["u"], st["cur"]["v"]))
-        ex, ey = _body(st["cur"]["theta"], np.array([st["end"]["x"] - st["cur"]["x"],
-                                                     st["end"]["y"] - st["cur"]["y"]]))
-        r1.update({"chain_dx_bar": ex / (V * dt2), "chain_dy_bar": ey / (V * dt2),
-                   "chain_dtheta": st["end"]["theta"] - st["cur"]["theta"],
-                   "n_chain": int(round(dt1 / dt2))})
-        r0 = _step_row(st["prev"], st["cur"], (0.0, pr, cu), dt2, chord)
-        r0.update({"chain_dx_bar": np.nan, "chain_dy_bar": np.nan, "chain_dtheta": np.nan,
-                   "n_chain": 0})
-        for step, r in (("i", r1), ("i-1", r0)):
-            rows.append({"source": meta.get("provenance", {}).get("command", str(d)),
-                         "case_id": cid, "step": step, **r})
-    return rows
-
-
-def build_table(sweep_dirs: list[str | Path], out_csv: str | Path) -> int:
-    """Write the forward-model training table (CSV, one row per step) from sweep
-    directories; duplicate steps (the same state and angles) are kept once. Returns the number
-    of rows."""
-    rows, seen = [], set()
-    for d in sweep_dirs:
-        for r in sweep_rows(d):
-            key = tuple(np.round([r[k] for k in FEATURES + TARGETS], 10))
-            if key in seen:
-                continue
-            seen.add(key)
-            rows.append(r)
-    out = Path(out_csv)
-    from ..io import write_csv_atomic
-
-    write_csv_atomic(out, TABLE_COLUMNS,
-                     ({k: (repr(float(v)) if isinstance(v, float | np.floating) else v)
-                       for k, v in r.items()} for r in rows))
-    return len(rows)
 
 
 def read_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[dict], str]:
@@ -269,26 +161,11 @@ def read_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, list[dict], st
 # Training
 # --------------------------------------------------------------------------------------------
 def fit(X: np.ndarray, Y: np.ndarray, hidden=(20, 20), seed: int = 0, max_iter: int = 4000,
-        dt2: float = 0.25, chord: float = 0.612) -> ForwardModel:
+        dt2: float = PAPER.dt2, chord: float = PAPER.chord) -> ForwardModel:
     """Train one network (scikit-learn MLPRegressor, tanh, L-BFGS, standardised inputs and
-    outputs)."""
-    import warnings
-
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.neural_network import MLPRegressor
-
-    xm, xs = X.mean(axis=0), X.std(axis=0)
-    xs[xs == 0] = 1.0
-    ym, ys = Y.mean(axis=0), Y.std(axis=0)
-    ys[ys == 0] = 1.0
-    m = MLPRegressor(hidden_layer_sizes=tuple(hidden), activation="tanh", solver="lbfgs",
-                     max_iter=max_iter, random_state=seed, tol=1e-10, alpha=1e-5)
-    with warnings.catch_warnings():  # L-BFGS stops at max_iter by design (tol is tiny)
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        m.fit((X - xm) / xs, (Y - ym) / ys)
-    return ForwardModel([w.copy() for w in m.coefs_], [b.copy() for b in m.intercepts_], xm, xs,
-                        ym, ys, dt2, chord, {"hidden": list(hidden), "seed": seed,
-                                             "n_iter": int(m.n_iter_)})
+    outputs; :meth:`MLP.fit`)."""
+    return ForwardModel.fit(X, Y, hidden, seed, max_iter=max_iter, alpha=1e-5, dt2=dt2,
+                            chord=chord)
 
 
 def metrics(model: ForwardModel, X: np.ndarray, Y: np.ndarray) -> dict:

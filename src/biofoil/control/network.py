@@ -11,102 +11,59 @@ package version). Loading and prediction need only numpy.
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
-from ..defaults import DATA_DIR
+from ..defaults import DATA_DIR, PAPER
+from .mlp import MLP, MODEL_FORMAT, ModelError, read_json_object
+
+__all__ = ["DEFINITIONS", "FEATURES", "MODEL_FORMAT", "TARGET", "ModelError", "Network", "fit",
+           "load", "load_shipped", "metrics", "read_json_object", "shipped_model_path",
+           "train", "training_table"]
 
 FEATURES = ["theta_te_deg", "k", "dy_bar", "dtheta_deg"]
 TARGET = "theta_te_next_deg"
 DEFINITIONS = {
     "theta_te_deg": "theta_TE,i [deg]: trailing-edge angle now",
-    "k": "Eq. 12: (theta_TE,i - theta_TE,i-1) c / (V Delta_T2), Delta_T2 = 0.25 s, rad",
+    "k": f"Eq. 12: (theta_TE,i - theta_TE,i-1) c / (V Delta_T2), Delta_T2 = {PAPER.dt2:g} s, "
+         "rad",
     "dy_bar": "Eq. 10b: lateral offset of the target point in body axes / (V Delta_T1)",
     "dtheta_deg": "Eq. 11: theta_i - theta_i-1 [deg], pitch change over Delta_T2",
     "theta_te_next_deg": "theta_TE,i+1 [deg]: the command to reach one Delta_T2 later",
 }
-MODEL_FORMAT = 1
-
-
-class ModelError(ValueError):
-    """A model file that is missing, corrupt or incompatible."""
 
 
 @dataclass
-class Network:
-    """A small tanh MLP evaluated with numpy."""
+class Network(MLP):
+    """The paper's network: an :class:`~biofoil.control.mlp.MLP` with the four inputs of
+    FEATURES and one output, TARGET."""
 
-    weights: list[np.ndarray]
-    biases: list[np.ndarray]
-    x_mean: np.ndarray
-    x_std: np.ndarray
-    y_mean: float
-    y_std: float
-    meta: dict
+    n_outputs = 1
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """theta_TE,i+1 [deg] for inputs (n, 4) in the order of FEATURES."""
-        h = (np.atleast_2d(np.asarray(x, dtype=float)) - self.x_mean) / self.x_std
-        for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
-            h = np.tanh(h @ w + b)
-        y = h @ self.weights[-1] + self.biases[-1]
-        return y[:, 0] * self.y_std + self.y_mean
+        return super().predict(x)[:, 0]
 
-    def to_dict(self) -> dict:
+    def header(self) -> dict:
         return {"format": MODEL_FORMAT, "features": FEATURES, "target": TARGET,
-                "definitions": DEFINITIONS,
-                "weights": [w.tolist() for w in self.weights],
-                "biases": [b.tolist() for b in self.biases],
-                "x_mean": self.x_mean.tolist(), "x_std": self.x_std.tolist(),
-                "y_mean": self.y_mean, "y_std": self.y_std, "meta": self.meta}
+                "definitions": DEFINITIONS}
 
-    def save(self, path: str | Path) -> Path:
-        from ..io import write_text_atomic
-
-        return write_text_atomic(path, json.dumps(self.to_dict(), indent=1), suffix=".json")
-
-
-def read_json_object(path: Path, what: str) -> dict:
-    """The JSON object in ``path``, or ModelError (one line) naming the file and ``what`` it
-    should have been (missing, unreadable, not JSON, not an object)."""
-    try:
-        d = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelError(f"{path}: {what} file not found") from None
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{path}: not a biofoil {what} file ({exc.__class__.__name__})") from None
-    if not isinstance(d, dict):
-        raise ModelError(f"{path}: not a biofoil {what} file (a JSON {type(d).__name__}, "
-                         "expected an object)")
-    return d
+    @classmethod
+    def check_header(cls, d: dict, source) -> None:
+        if d.get("format") != MODEL_FORMAT:
+            raise ModelError(f"{source}: model format {d.get('format')!r}, this biofoil reads "
+                             f"{MODEL_FORMAT}")
+        if d["features"] != FEATURES or d["target"] != TARGET:
+            raise ModelError(f"{source}: model features {d['features']} do not match "
+                             f"{FEATURES}")
 
 
 def load(path: str | Path) -> Network:
     """Load a model file, raising ModelError (one line) if it is unusable."""
-    path = Path(path)
-    d = read_json_object(path, "model")
-    try:
-        if d.get("format") != MODEL_FORMAT:
-            raise ModelError(f"{path}: model format {d.get('format')!r}, this biofoil reads "
-                             f"{MODEL_FORMAT}")
-        if d["features"] != FEATURES or d["target"] != TARGET:
-            raise ModelError(f"{path}: model features {d['features']} do not match {FEATURES}")
-        net = Network([np.asarray(w, float) for w in d["weights"]],
-                      [np.asarray(b, float) for b in d["biases"]],
-                      np.asarray(d["x_mean"], float), np.asarray(d["x_std"], float),
-                      float(d["y_mean"]), float(d["y_std"]), d.get("meta", {}))
-        if not np.all(np.isfinite(net.predict(np.zeros((1, len(FEATURES)))))) or not all(
-                np.all(np.isfinite(a)) for a in [*net.weights, *net.biases, net.x_std]):
-            raise ModelError(f"{path}: corrupt model file (non-finite weights or scaling)")
-    except ModelError:
-        raise
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ModelError(f"{path}: corrupt model file ({exc.__class__.__name__}: {exc})") from None
-    return net
+    return Network.load(path)
 
 
 def shipped_model_path() -> Path:
@@ -165,17 +122,8 @@ def training_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
 
 def fit(X: np.ndarray, y: np.ndarray, hidden: tuple[int, int] = (10, 10), seed: int = 0,
         max_iter: int = 5000) -> Network:
-    """Train one network (scikit-learn MLPRegressor, tanh, L-BFGS)."""
-    from sklearn.neural_network import MLPRegressor
-
-    xm, xs = X.mean(axis=0), X.std(axis=0)
-    xs[xs == 0] = 1.0
-    ym, ys = float(y.mean()), float(y.std() or 1.0)
-    m = MLPRegressor(hidden_layer_sizes=hidden, activation="tanh", solver="lbfgs",
-                     max_iter=max_iter, random_state=seed, tol=1e-10, alpha=1e-6)
-    m.fit((X - xm) / xs, (y - ym) / ys)
-    return Network([w.copy() for w in m.coefs_], [b.copy() for b in m.intercepts_], xm, xs,
-                   ym, ys, {"hidden": list(hidden), "seed": seed, "n_iter": int(m.n_iter_)})
+    """Train one network (scikit-learn MLPRegressor, tanh, L-BFGS; :meth:`MLP.fit`)."""
+    return Network.fit(X, y, hidden, seed, max_iter=max_iter, alpha=1e-6)
 
 
 def metrics(net: Network, X: np.ndarray, y: np.ndarray) -> dict:

@@ -1,0 +1,109 @@
+"""Line-of-sight guidance with a PID course loop, the ``"los-pid"`` controller (Fossen 2011;
+docs/controllers.md)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import ConfigError
+from ..defaults import PAPER
+from .protocol import ControllerContext, check_options, merged_gains
+
+
+def _wrap(a: float) -> float:
+    """Angle wrapped to (-pi, pi]."""
+    return float(math.remainder(a, 2.0 * math.pi))
+
+
+
+# --------------------------------------------------------------------------------------------
+# LOS guidance + PID course loop
+# --------------------------------------------------------------------------------------------
+@dataclass
+class LosPid:
+    """Lookahead-based line-of-sight guidance with a PID course loop (Fossen 2011, Handbook
+    of Marine Craft Hydrodynamics and Motion Control, Ch. 10 LOS steering, Ch. 12 PID).
+
+    Guidance: chi_d = chi_p + atan(-e / Delta), with chi_p the path tangent angle, e the
+    cross-track error (positive to the left of the path) and Delta = ``delta_c`` chords.
+    Course loop (chi the direction of the velocity; gains scaled by V/c so that they are
+    dimensionless), a turn-rate demand [rad/s]
+
+        r_cmd = r_ff + kp (V/c) chi~ + ki (V/c)^2 int chi~ dt + kd (r_d - omega),
+        chi~ = wrap(chi_d - chi),  r_ff = V kappa(s + ``preview_c`` c),
+        r_d = r_ff - Delta V sin(chi - chi_p) / (Delta^2 + e^2)   (the rate of chi_d),
+
+    turned into the trailing-edge command by the vehicle's measured steady-turn gain
+    (a held deflection theta_TE turns at omega c / V = -theta_TE / ``k_te``):
+    theta_TE = -k_te c r_cmd / V, clipped to +-max_te. Anti-windup: the integral stops
+    growing while the command is saturated in the direction the error pushes it
+    (conditional integration), and its contribution is bounded by max_te.
+    """
+
+    delta_c: float = 2.0
+    kp: float = 1.0
+    ki: float = 0.2
+    kd: float = 0.0
+    k_te: float = 0.71
+    preview_c: float = 0.2
+    max_te: float = math.radians(PAPER.max_te_deg)
+    name: str = field(default="los-pid", init=False)
+
+    def __post_init__(self):
+        self.reset()
+
+    @classmethod
+    def from_context(cls, ctx: ControllerContext, key: str = "navigation.controller",
+                     **options) -> LosPid:
+        """The shipped (tuned) gains of data/los_pid.json, updated by ``options``."""
+        check_options(cls, options, key)
+        gains = merged_gains("los-pid", ctx, options)
+        for k in ("delta_c", "k_te", "max_te"):
+            if not gains[k] > 0:
+                raise ConfigError(f"{key}: los-pid option {k!r} must be > 0 (got {gains[k]!r})")
+        return cls(**gains)
+
+    def reset(self) -> None:
+        """Zero the integral (chi~ integrated over time [rad s]) and the clock."""
+        self.integral = 0.0     # int chi~ dt [rad s]
+        self._t_prev: float | None = None
+
+    def act(self, obs: dict) -> float:
+        """theta_TE command [rad] for an observation (the keys of
+        :func:`biofoil.control.navigation.observation`; uses chord, speed, cross_track, path_angle,
+        course, omega, s, t, sampling_s and path or curvature)."""
+        c = obs["chord"]
+        V = max(obs["speed"], 1e-6)
+        e, chi_p = obs["cross_track"], obs["path_angle"]
+        Delta = self.delta_c * c
+        chi = obs["course"]
+        chi_err = _wrap(chi_p + math.atan(-e / Delta) - chi)
+        path = obs.get("path")
+        if path is not None:
+            kappa = float(path.signed_curvature(min(path.length, obs["s"]
+                                                    + self.preview_c * c)))
+        else:
+            kappa = obs["curvature"]
+        r_ff = V * kappa
+        r_d = r_ff - Delta * V * math.sin(chi - chi_p) / (Delta**2 + e**2)
+        dt = obs["sampling_s"] if self._t_prev is None else max(obs["t"] - self._t_prev, 0.0)
+        self._t_prev = obs["t"]
+        w = V / c
+        gain = -self.k_te * c / V            # rad of trailing edge per rad/s of turn rate
+        i_new = self.integral + chi_err * dt
+        lim = self.max_te / max(abs(gain) * self.ki * w * w, 1e-12)
+        i_new = float(np.clip(i_new, -lim, lim)) if self.ki > 0 else 0.0
+
+        def command(i):
+            r = r_ff + self.kp * w * chi_err + self.ki * w * w * i + self.kd * (r_d - obs["omega"])
+            return gain * r
+
+        u = command(i_new)
+        if abs(u) > self.max_te and np.sign(u) == np.sign(gain * self.ki * chi_err):
+            i_new = self.integral            # conditional integration (anti-windup)
+            u = command(i_new)
+        self.integral = i_new
+        return float(np.clip(u, -self.max_te, self.max_te))
