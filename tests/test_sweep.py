@@ -154,3 +154,39 @@ def test_mirror_ids_unique_with_zero_angles():
     m, mirrored = c.canonical()
     assert mirrored and m.case_id == sw.CaseSpec(0.0, 10.0, -20.0).case_id
     assert "-0" not in m.case_id
+
+
+def test_bad_scheduler_fails_before_any_file(tmp_path):
+    with pytest.raises(ValueError, match="tcp://HOST:PORT"):
+        sw.run_sweep(CASES, TINY, tmp_path / "s", scheduler="localhost:8786")
+    assert not (tmp_path / "s").exists()
+    p = subprocess.run([sys.executable, "-m", "biofoil", "sweep", "--random", "2", "-o",
+                        str(tmp_path / "c"), "--scheduler", "8786", "--quiet"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "tcp://HOST:PORT" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr and not (tmp_path / "c").exists()
+
+
+def test_dask_is_optional(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # as if not installed
+    with pytest.raises(ImportError, match=r"pip install 'biofoil\[dask\]'"):
+        sw.run_sweep(CASES, TINY, tmp_path / "s", scheduler="tcp://127.0.0.1:8786")
+    assert not (tmp_path / "s").exists()
+    code = ("import sys; sys.modules['dask.distributed'] = sys.modules['distributed'] = None; "
+            "from biofoil.apps.cli import main; main(sys.argv[1:])")
+    p = subprocess.run([sys.executable, "-c", code, "sweep", "--random", "2", "-o",
+                        str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:8786", "--quiet"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "pip install 'biofoil[dask]'" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr and not (tmp_path / "c").exists()
+
+
+def test_progress_and_resume_through_the_batch_runner(tmp_path):
+    seen = []
+    sw.run_sweep(CASES[:3], TINY, tmp_path, workers=0, progress=lambda k, n: seen.append((k, n)))
+    assert seen == [(0, 2), (1, 2), (2, 2)]  # CASES[0] and [1] are one simulation
+    first = _table(tmp_path)
+    seen.clear()
+    sw.run_sweep(CASES[:3], TINY, tmp_path, workers=2, progress=lambda k, n: seen.append((k, n)))
+    assert seen == [(2, 2)] and _table(tmp_path) == first  # nothing left to simulate
+    assert sw.read_case_file(sw.case_path(tmp_path, CASES[0].case_id))["status"] == "ok"
