@@ -1,0 +1,217 @@
+"""What every `biofoil` command shares: output levels, the bad-input line and its exit code,
+output-path checks, progress, the console entry point."""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import json
+import sys
+import time
+import typing
+from pathlib import Path
+
+import typer
+from rich.markup import escape
+
+QUIET = typer.Option(False, "--quiet", "-q", help="Errors only: no progress, no warnings, "
+                     "no informational lines (results and --json still print)")
+VERBOSE = typer.Option(False, "--verbose", "-v", help="Also detail on stderr: resolved "
+                       "configuration, per-step or per-case progress, timings, files written")
+
+
+def one_line(msg: object) -> str:
+    """``msg`` with its whitespace (newlines included) collapsed: messages are one line."""
+    return " ".join(str(msg).split())
+
+
+def fail(msg: object, code: int = 2) -> typing.NoReturn:
+    """One ``error: ...`` line on stderr, then exit ``code`` (2: bad input)."""
+    typer.echo(f"error: {one_line(msg)}", err=True)
+    raise typer.Exit(code)
+
+
+class Out:
+    """What a command prints, by verbosity. ``info``: normal results (stdout; nothing with
+    --quiet). ``detail``: --verbose only, on stderr with the elapsed wall time [s], so that
+    --json output on stdout stays machine-readable. ``warn``: stderr unless --quiet."""
+
+    def __init__(self, quiet: bool = False, verbose: bool = False):
+        self.quiet, self.verbose, self.t0 = quiet, verbose, time.perf_counter()
+
+    def elapsed(self) -> float:
+        """Wall time since the command started [s]."""
+        return time.perf_counter() - self.t0
+
+    def info(self, msg: str) -> None:
+        if not self.quiet:
+            typer.echo(msg)
+
+    def detail(self, msg: str) -> None:
+        if self.verbose:
+            typer.echo(f"[{self.elapsed():7.1f} s] {msg}", err=True)
+
+    def warn(self, msg: object) -> None:
+        if not self.quiet:
+            typer.echo(f"warning: {one_line(msg)}", err=True)
+
+    def config(self, cfg: dict) -> None:
+        """The resolved configuration (defaults filled in), one line of JSON."""
+        self.detail(f"resolved config: {json.dumps(cfg, separators=(',', ':'))}")
+
+    def wrote(self, *paths: Path) -> None:
+        """One line per file written (directories: every file below them) with its size."""
+        if not self.verbose:
+            return
+        for p in map(Path, paths):
+            for f in sorted(f for f in p.rglob("*") if f.is_file()) if p.is_dir() else [p]:
+                if f.exists() and not f.name.startswith(".tmp-"):
+                    self.detail(f"wrote {f} ({f.stat().st_size} bytes)")
+
+    def progress(self, fn, label: str, every_case: bool = False):
+        """``fn(cb)`` with a (k, n) progress callback: a bar on a terminal (``every_case``: kept
+        on screen, with the elapsed time), else --verbose lines (``every_case``: each finished
+        case; otherwise every tenth of the way), else None."""
+        if self.quiet or not sys.stderr.isatty():
+            if not self.verbose:
+                return fn(None)
+            if every_case:
+                return fn(lambda k, n: self.detail(f"{label}: {k}/{n} done"))
+            last = [-1]
+
+            def cb(k, n):
+                tenth = int(10 * k / n) if n else 0
+                if tenth != last[0]:
+                    last[0] = tenth
+                    self.detail(f"{label}: {k}/{n}" + (f" ({100 * k / n:.0f} %)" if n else ""))
+
+            return fn(cb)
+        from rich.progress import BarColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
+        cols = (TimeElapsedColumn(), TimeRemainingColumn()) if every_case else \
+            (TimeRemainingColumn(),)
+        with Progress("[progress.description]{task.description}", BarColumn(),
+                      "{task.completed}/{task.total}", *cols, transient=not every_case) as bar:
+            task = bar.add_task("sweep" if every_case else label, total=None)
+            return fn(lambda k, n: bar.update(task, completed=k, total=n))
+
+
+def setup(quiet: bool, verbose: bool) -> Out:
+    """Check --quiet/--verbose (both: exit 2) and route Python warnings and log records by them:
+    --quiet hides warnings and log records below ERROR; the default shows warnings and
+    WARNING records as one line each; --verbose also shows INFO records and every warning
+    (DeprecationWarning included) with its category and source line."""
+    import logging
+    import warnings
+
+    if quiet and verbose:
+        fail("--quiet and --verbose cannot be used together")
+    if quiet:
+        warnings.simplefilter("ignore")
+    elif verbose:
+        warnings.simplefilter("default")
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if not quiet:
+            where = f" ({category.__name__}, {filename}:{lineno})" if verbose else ""
+            typer.echo(f"warning: {one_line(message)}{where}", err=True)
+
+    warnings.showwarning = show
+
+    class Echo(logging.Handler):
+        biofoil = True
+
+        def emit(self, record):
+            typer.echo(f"{record.levelname.lower()}: {record.name}: "
+                       f"{one_line(record.getMessage())}", err=True)
+
+    root = logging.getLogger()
+    root.handlers = [h for h in root.handlers if not getattr(h, "biofoil", False)] + [Echo()]
+    root.setLevel(logging.ERROR if quiet else logging.INFO if verbose else logging.WARNING)
+    return Out(quiet, verbose)
+
+
+def command(app: typer.Typer, name: str | None = None):
+    """Register ``fn(out, ...)`` as a command that also takes -q/--quiet and -v/--verbose:
+    ``out`` is :func:`setup`'s :class:`Out`, and a bad-input exception the command lets
+    through is its ``error:`` line with exit code 2."""
+
+    def deco(fn):
+        sig = inspect.signature(fn, eval_str=True)
+        for p in sig.parameters.values():  # help shown as written: rich took [s] for markup
+            if getattr(p.default, "help", None):
+                p.default.help = escape(p.default.help)
+        params = list(sig.parameters.values())[1:] + [
+            inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=d, annotation=bool)
+            for n, d in (("quiet", QUIET), ("verbose", VERBOSE))]
+
+        @functools.wraps(fn)
+        def wrapper(*args, quiet: bool = False, verbose: bool = False, **kw):
+            out = setup(quiet, verbose)
+            try:
+                return fn(out, *args, **kw)
+            except ValueError as exc:  # the ones that mean bad input (one-line messages)
+                from ..body.geometry import GeometryError
+                from ..config import ConfigError
+                from ..control.navigation import ControllerError, PathError
+                from ..control.network import ModelError
+
+                if isinstance(exc, ConfigError | GeometryError | PathError | ControllerError
+                              | ModelError):
+                    fail(exc)
+                raise
+
+        wrapper.__signature__ = sig.replace(parameters=params)
+        wrapper.__annotations__ = {p.name: p.annotation for p in params}
+        return app.command(name)(wrapper)
+
+    return deco
+
+
+def check_writable(path: Path, directory: bool = False) -> None:
+    """Fail (exit 2) before any work when ``path`` cannot be written: as a file, or as a
+    directory (created if missing) when ``directory``. Checks the nearest existing ancestor:
+    it must be a writable directory."""
+    import os
+
+    if directory and path.exists() and not path.is_dir():
+        fail(f"{path}: exists and is not a directory")
+    if not directory and path.is_dir():
+        fail(f"{path}: is a directory, expected a file name")
+    probe = path.absolute() if directory else path.absolute().parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        fail(f"{path}: cannot create it, {probe} is a file, not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        fail(f"{path}: output location {probe} is not writable")
+
+
+def run_app(app: typer.Typer, argv: list[str] | None = None) -> typing.NoReturn:
+    """Run the command in ``argv`` (default: sys.argv[1:]) and exit with its code. Usage errors
+    (unknown option, bad option type, missing argument) are one line on stderr with exit code
+    2, like every other bad input."""
+    try:  # typer >= 0.2x vendors click as typer._click; older typer runs on click itself
+        from typer._click import exceptions as ce
+    except ImportError:  # pragma: no cover
+        from click import exceptions as ce
+    try:
+        rv = app(args=argv, standalone_mode=False, prog_name="biofoil")
+    except getattr(ce, "NoArgsIsHelpError", ()) as exc:
+        from typer import rich_utils
+
+        rich_utils.rich_format_error(exc)
+        sys.exit(exc.exit_code)
+    except ce.ClickException as exc:
+        cmd = exc.ctx.command_path if getattr(exc, "ctx", None) is not None else "biofoil"
+        msg = one_line(exc.format_message())
+        try:  # typer's option coercion hides the rejected value in the pydantic cause
+            msg += f" (got {exc.__cause__.errors()[0]['input']!r})"
+        except (AttributeError, IndexError, KeyError, TypeError):
+            pass
+        typer.echo(f"error: {msg} (see `{cmd} --help`)", err=True)
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    sys.exit(rv if isinstance(rv, int) else 0)
