@@ -23,21 +23,6 @@ EDGE_OK = {  # layer -> third-party packages it may import (lazily where heavy)
                                                     "pydantic", "xarray"},
 }
 MAX_LINES = 450
-# Violations still being removed by the restructuring (issue [design]); this list only shrinks.
-KNOWN = {
-    ("test_imports_point_down", "body/vehicle.py"),
-    *(("test_no_private_name_crosses_a_module", f) for f in (
-        "body/vehicle.py", "flow/panel.py", "flow/wake.py", "sim/model.py")),
-    *(("test_no_file_over_limit", f) for f in (
-        "apps/cli.py", "flow/panel.py", "flow/singularities.py")),
-}
-
-
-def _known(test: str, path: Path) -> None:
-    if (test, str(path.relative_to(SRC))) in KNOWN:
-        pytest.xfail("known violation, being removed")
-
-
 def _modules():
     return sorted(p for p in SRC.rglob("*.py") if "__pycache__" not in p.parts)
 
@@ -86,7 +71,6 @@ def _imports(path: Path):
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(SRC)))
 def test_imports_point_down(path):
-    _known("test_imports_point_down", path)
     me = _unit(path)
     for target, names in _imports(path)[0]:
         units = [target[0]] if target else [n for n in names if n in LAYER]
@@ -115,7 +99,6 @@ def _stdlib():
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(SRC)))
 def test_no_private_name_crosses_a_module(path):
-    _known("test_no_private_name_crosses_a_module", path)
     """``from x import _name`` and ``module._name`` on an imported biofoil module are private
     names used outside their module."""
     tree = ast.parse(path.read_text())
@@ -136,7 +119,6 @@ def test_no_private_name_crosses_a_module(path):
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(SRC)))
 def test_no_file_over_limit(path):
-    _known("test_no_file_over_limit", path)
     n = len(path.read_text().splitlines())
     assert n <= MAX_LINES, f"{n} lines"
 

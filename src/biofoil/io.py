@@ -89,7 +89,8 @@ def record_dataset(rec, case_dict: dict, status: str = "completed", message: str
                      "message": message, "biofoil_version": __version__,
                      "git_hash": git_hash(), "config": json.dumps(case_dict),
                      "conventions": "docs/conventions.md (inertial x right, y up, CCW +)",
-                     "vortices_moved_out_of_body": int(rec.vortices_moved)})
+                     "vortices_moved_out_of_body": int(rec.vortices_moved),
+                     "backend": rec.backend})
     return ds
 
 

@@ -24,12 +24,12 @@ C = 0.612
 EXAMPLE = {"times": [0.25, 0.5, 0.75, 1.0], "theta_te_deg": [0.0, 10.0, 20.0, -10.0]}
 
 
-def _free(schedule=None, t_end=0.5, **sections):
+def _free(schedule=None, t_end=0.5, backend=None, **sections):
     d = {"schedule": schedule or {"times": [0.1, 0.3], "theta_te_deg": [0.0, 15.0]},
          "solver": {"t_end": t_end, **sections.pop("solver", {})},
          "output": {"n_snapshots": 0}}
     d.update(sections)
-    return run_free(parse_case(d))
+    return run_free(parse_case(d), backend=backend)
 
 
 # --- geometry -------------------------------------------------------------------------------
@@ -214,12 +214,10 @@ def test_compiled_step_matches_numpy_reference():
     """The compiled instant (wake-panel iteration, body matrices, body multipole on the wake)
     against the NumPy reference path on a deforming free-swimming run: same trajectory to the
     iteration tolerance."""
-    from biofoil.flow.singularities import reference_kernels
-
     sched = {"times": [0.02, 0.1], "theta_te_deg": [0.0, 15.0]}
-    a = _free(sched, t_end=0.15).arrays()
-    with reference_kernels():
-        b = _free(sched, t_end=0.15).arrays()
+    ra, rb = _free(sched, t_end=0.15, backend="numba"), _free(sched, t_end=0.15, backend="numpy")
+    assert (ra.backend, rb.backend) == ("numba", "numpy")
+    a, b = ra.arrays(), rb.arrays()
     for k in ("x", "y", "theta"):
         assert np.abs(a[k] - b[k]).max() < 1e-9 * C
     for k in ("fx", "fy", "moment", "impulse_x", "impulse_y"):

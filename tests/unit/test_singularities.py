@@ -6,7 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
+from biofoil.flow import farfield
 from biofoil.flow import singularities as sg
+from biofoil.flow.bodymatrix import dense_solve
 
 
 def _panel(a, b):
@@ -114,11 +116,11 @@ def test_numba_vortex_panel_matches_numpy(p, seed):
 @pytest.mark.parametrize("n", [8, 40, 120])
 def test_compiled_self_matrices_match_numpy(n):
     from biofoil.body.geometry import Panels, naca4
-    from biofoil.flow.panel import _self_influence
+    from biofoil.flow.bodymatrix import self_influence
 
     pan = Panels.from_nodes(naca4("0012", n, 0.612))
     An, At, Bn, Bt, S, TH = sg.self_matrices(pan.nodes, pan.mid, pan.normal, pan.tangent)
-    ref = _self_influence(pan)
+    ref = self_influence(pan)
     for got, want in zip((An, At, Bn, Bt), ref, strict=True):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-13)
     np.testing.assert_allclose(S, sg.source_potential(pan.nodes, pan.mid), rtol=1e-12,
@@ -127,15 +129,15 @@ def test_compiled_self_matrices_match_numpy(n):
     th = np.arctan2(y * ln, x * (x - ln) + y * y) / (2 * np.pi)
     np.fill_diagonal(th, 0.0)
     np.testing.assert_allclose(TH, th, rtol=1e-12, atol=1e-15)
-    X = sg.dense_solve(An, np.eye(n))
+    X = dense_solve(An, np.eye(n))
     np.testing.assert_allclose(X @ An, np.eye(n), atol=1e-12)
 
 
 def test_dense_solve_pivots_and_rejects_singular():
     A = np.array([[0.0, 1.0], [2.0, 0.0]])
-    np.testing.assert_allclose(sg.dense_solve(A, np.eye(2)), np.linalg.inv(A), atol=1e-15)
+    np.testing.assert_allclose(dense_solve(A, np.eye(2)), np.linalg.inv(A), atol=1e-15)
     with pytest.raises(ZeroDivisionError):
-        sg.dense_solve(np.zeros((2, 2)), np.eye(2))
+        dense_solve(np.zeros((2, 2)), np.eye(2))
 
 
 @pytest.mark.parametrize("ratio", [1.5, 2.0, 4.0])
@@ -151,19 +153,19 @@ def test_body_multipole_within_its_error_bound(ratio):
     R = np.hypot(*(nodes[:-1] - zc).T).max()
     ang = np.linspace(0.0, 2 * np.pi, 97)
     pts = zc + ratio * R * 1.0001 * np.column_stack([np.cos(ang), np.sin(ang)])
-    got = sg.panels_velocity_far(nodes, sigma, gamma, pts)
+    got = farfield.panels_velocity_far(nodes, sigma, gamma, pts)
     ref = sg.panels_velocity_np(nodes, sigma, gamma, pts)
     err = np.hypot(*(got - ref).T)
     length = np.hypot(*np.diff(nodes, axis=0).T)
     mono = np.sum(np.abs(sigma - 1j * gamma) * length) / (2 * np.pi)
     r = ratio * R * 1.0001
     # farther points take fewer terms for the same (R / r)^p as at FAR_RADIUS R
-    bound = mono * (1 / sg.FAR_RADIUS) ** sg.FAR_ORDER / (r - R) + 1e-14 * np.abs(ref).max()
+    bound = mono * (1 / farfield.FAR_RADIUS) ** farfield.FAR_ORDER / (r - R) + 1e-14 * np.abs(ref).max()
     assert err.max() <= bound
     assert err.max() <= 1e-8 * np.abs(ref).max()
     # nearer points: per-panel expansions beyond PANEL_FAR lengths, exact integrals inside
     near = np.column_stack([rng.uniform(-0.2, 1.0, 4000), rng.uniform(-0.4, 0.4, 4000)])
-    got = sg.panels_velocity_far(nodes, sigma, gamma, near)
+    got = farfield.panels_velocity_far(nodes, sigma, gamma, near)
     ref = sg.panels_velocity_np(nodes, sigma, gamma, near)
     assert np.abs(got - ref).max() <= 1e-9 * np.abs(ref).max()
 
@@ -174,8 +176,7 @@ def test_compiled_body_matrices_match_reference():
 
     pan = Panels.from_nodes(naca4("0012", 40, 0.612))
     a = body_matrices(pan)
-    with sg.reference_kernels():
-        b = body_matrices(pan)
+    b = body_matrices(pan, backend="numpy")
     for name in ("An", "At", "Bn", "Bt", "S", "phi_src", "phi_rigid", "Ainv", "Ainv_Bn", "Ginv"):
         x, y = getattr(a, name), getattr(b, name)
         np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-13 * np.abs(y).max(), err_msg=name)

@@ -48,6 +48,7 @@ class VertebraBody:
     x1_c: float = 0.4
     x2_c: float = 0.8
     n_vertebrae: int = 20
+    backend: str = "numba"      # "numba": the compiled skin; "numpy": its NumPy reference
 
     def __post_init__(self):
         if self.n_panels < 8 or self.n_panels % 2:
@@ -116,9 +117,7 @@ class VertebraBody:
         return np.ascontiguousarray(ramp5((mid - self.x1_c) / (self.x2_c - self.x1_c)))
 
     def _contour(self, theta_te: float) -> np.ndarray:
-        from ..flow import singularities
-
-        if not singularities._REFERENCE:
+        if self.backend != "numpy":
             val, der = self._spline_operators
             return _skin(math.tan(theta_te), self._ramp_mid, self.chord / self.n_vertebrae,
                          val, der, self._half_thickness)

@@ -25,157 +25,35 @@ Core module: numpy / scipy only.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
-from scipy.linalg import lu_factor, lu_solve
+from scipy.linalg import lu_solve
 
 from ..body.geometry import Panels
-from . import singularities, wakepanel
+from . import wakepanel
+from .bodymatrix import (
+    GL_W,
+    GL_X,
+    BodyMatrices,
+    SteadySolution,
+    angle_integral,
+    body_matrices,
+    steady_solve,
+)
 from .singularities import (
     TWO_PI,
     blob_velocity,
-    local_coords,
     panel_influence,
     panels_velocity,
-    source_potential,
     vortex_panel_velocity,
 )
+
+__all__ = ["BodyInstant", "BodyMatrices", "Instant", "SolverError", "SteadySolution",
+           "body_matrices", "solve_instant", "steady_solve", "unwrap_angles"]
 
 
 class SolverError(RuntimeError):
     """An instant that cannot be solved or did not converge."""
-
-
-# --------------------------------------------------------------------------------------------
-# Body matrices: depend only on the body's shape (invariant under rigid motion)
-# --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class BodyMatrices:
-    """Influence coefficients of the body on its own control points, in panel-local
-    components (normal / tangential), hence valid in any frame the body is moved to.
-
-    An        (N, N) normal velocity at i per unit sigma_j
-    lu        LU factors of An
-    At        (N, N) tangential velocity at i per unit sigma_j
-    Bn, Bt    (N,)   normal / tangential velocity at i per unit uniform gamma
-    anchor    (2,)   body-frame anchor point A = c_le + d n_le, off the body at distance
-                     d = P / 8 along the outward normal of the first upper panel (index i_le)
-    phi_src   (N,)   potential at A per unit sigma_j, plus the line integral of the velocity
-                     from A to the control point c_le (Gauss-Legendre), per unit sigma_j
-    phi_bound float  the same per unit uniform gamma (body-frame angles, docs/method.md)
-    path      (G, 2) body-frame Gauss points of the segment A -> c_le, and their weights
-    path_w    (G,)   times the segment vector, i.e. phi(c_le) - phi(A) = sum_g path_w_g . q_g
-    i_le      leading-edge node index (also the panel whose centre is c_le)
-    green_lu  LU factors of (I/2 + D), D the doublet-panel potentials at the centres
-              (principal value): Green's third identity on the surface of a single-valued
-              exterior potential, (I/2 + D) phi = S dphi/dn
-    S         (N, N) source-panel potentials at the centres
-    phi_rigid (N, 3) surface potential of unit rigid motions in body axes (u and v of the
-              body-frame origin, omega about it) from Green's identity: second order, where
-              integrating the tangential velocity converges at first order for rotation and
-              badly for a sharp trailing edge without circulation (the added mass of NACA
-              0012 at 40 panels: m22 0.88 of the plate value integrated, 1.01 by Green)
-    """
-
-    An: np.ndarray
-    lu: tuple | None
-    At: np.ndarray
-    Bn: np.ndarray
-    Bt: np.ndarray
-    anchor: np.ndarray
-    phi_src: np.ndarray
-    phi_bound: float
-    path: np.ndarray
-    path_w: np.ndarray
-    le_node: np.ndarray
-    green_lu: tuple | None
-    S: np.ndarray
-    phi_rigid: np.ndarray
-    i_le: int
-    perimeter: float
-    Ainv: np.ndarray   # (N, N) inverse of An (the compiled wake-panel iteration, wakepanel.py)
-    Ainv_Bn: np.ndarray  # (N,) An^-1 Bn
-    G: np.ndarray      # (N, N) I/2 + D (Green's identity)
-
-    @cached_property
-    def Ginv(self) -> np.ndarray:
-        """(N, N) inverse of I/2 + D, made when first needed (non-lifting bodies)."""
-        if self.green_lu is not None:
-            return lu_solve(self.green_lu, np.eye(len(self.G)))
-        return singularities.dense_solve(self.G, np.eye(len(self.G)))
-
-
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
-_GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
-
-
-def _angle_integral(a: np.ndarray, b: np.ndarray, anchor: np.ndarray) -> np.ndarray:
-    """Integral of the body-frame angle of (z(s) - anchor) along straight segments a->b
-    (Gauss-Legendre, 6 points), per segment: (S,)."""
-    s = 0.5 * (_GL_X + 1.0)
-    pts = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
-    d = pts - anchor
-    ang = np.arctan2(d[..., 1], d[..., 0])
-    length = np.hypot(*(b - a).T)
-    return 0.5 * length * (ang * _GL_W).sum(axis=1)
-
-
-def _self_influence(panels: Panels):
-    """Normal / tangential velocity at the panel centres per unit sigma_j (An, At: (N, N)) and
-    per unit uniform gamma (Bn, Bt: (N,)), exterior limit on each panel's own centre."""
-    us, uv = panel_influence(panels.nodes, panels.mid, self_panels=np.arange(panels.n))
-    nrm, tan = panels.normal, panels.tangent
-    return (np.einsum("ijk,ik->ij", us, nrm), np.einsum("ijk,ik->ij", us, tan),
-            np.einsum("ijk,ik->i", uv, nrm), np.einsum("ijk,ik->i", uv, tan))
-
-
-def body_matrices(panels: Panels) -> BodyMatrices:
-    """Influence matrices of a body given in its *body frame* (LE node at minimum x)."""
-    n = panels.n
-    reference = singularities._REFERENCE
-    if reference:
-        An, At, Bn, Bt = _self_influence(panels)
-        S = source_potential(panels.nodes, panels.mid)
-        x, y, ln, _ = local_coords(panels.nodes, panels.mid)
-        th = np.arctan2(y * ln, x * (x - ln) + y * y)  # subtended angle (singularities.py)
-        np.fill_diagonal(th, 0.0)  # principal value on a straight panel
-        TH = th / TWO_PI
-    else:
-        An, At, Bn, Bt, S, TH = singularities.self_matrices(panels.nodes, panels.mid,
-                                                            panels.normal, panels.tangent)
-    i_le = panels.i_le
-    c_le = panels.mid[i_le]
-    anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
-    seg = c_le - anchor
-    path = anchor + 0.5 * (_GL16_X[:, None] + 1.0) * seg
-    path_w = 0.5 * _GL16_W[:, None] * seg[None, :]
-    if reference:
-        us_p, uv_p = panel_influence(panels.nodes, path)
-        phi_src = (source_potential(panels.nodes, anchor[None, :])[0]
-                   + np.einsum("gjk,gk->j", us_p, path_w))
-        phi_bound = float(_angle_integral(panels.nodes[:-1], panels.nodes[1:], anchor).sum()
-                          / TWO_PI + np.einsum("gjk,gk->", uv_p, path_w))
-    else:
-        phi_src, phi_bound = singularities.anchor_potentials(panels.nodes, anchor, path, path_w,
-                                                             _GL_X, _GL_W)
-    G = 0.5 * np.eye(n) - TH
-    # unit rigid motions: dphi/dn = n_x, n_y, (r x n)_z with r from the body-frame origin
-    r, nrm = panels.mid, panels.normal
-    g = np.column_stack([nrm[:, 0], nrm[:, 1], r[:, 0] * nrm[:, 1] - r[:, 1] * nrm[:, 0]])
-    if reference:
-        lu, green_lu = lu_factor(An), lu_factor(G)
-        Ainv = lu_solve(lu, np.eye(n))
-        phi_rigid = lu_solve(green_lu, S @ g)
-    else:
-        # numba elimination: LAPACK's thread start-up dominated these 40 x 40 solves
-        lu = green_lu = None
-        Ainv = singularities.dense_solve(An, np.eye(n))
-        phi_rigid = singularities.dense_solve(G, S @ g)
-    return BodyMatrices(An, lu, At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
-                        panels.nodes[i_le].copy(), green_lu, S, phi_rigid, i_le,
-                        panels.perimeter, np.ascontiguousarray(Ainv), Ainv @ Bn,
-                        G)
 
 
 # --------------------------------------------------------------------------------------------
@@ -248,11 +126,11 @@ def _not_converged(max_iter: int, res_w: float) -> SolverError:
 
 
 def _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te, v_te, bis, half_ext, dt,
-                          P) -> tuple[float, float]:
+                          P, backend: str = "numba") -> tuple[float, float]:
     """(Delta, theta) when no consistent wake panel exists (violent trailing-edge motion):
     along the path of the trailing edge through the fluid, the kinematic relative velocity,
     kept out of the wedge."""
-    wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :])[0] - v_te
+    wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :], backend)[0] - v_te
     theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
     return max(float(np.hypot(*wk)) * dt, 1e-6 * P), theta_w
 
@@ -278,6 +156,7 @@ def solve_instant(
     tol: float = 1e-10,
     max_iter: int = 50,
     fallback: bool = False,
+    backend: str = "numba",
 ) -> Instant:
     """Solve the N + 3 unknowns at one instant (paper Fig. 2).
 
@@ -292,8 +171,9 @@ def solve_instant(
     pan = body.panels
     nrm, tan = pan.normal, pan.tangent
     P = mats.perimeter
-    if singularities._REFERENCE:
-        F = blob_velocity(vortex_pos, vortex_gamma, core, pan.mid)  # free vortices at the cps
+    reference = backend == "numpy"
+    if reference:
+        F = blob_velocity(vortex_pos, vortex_gamma, core, pan.mid, backend)  # at the cps
         Fn = np.einsum("ik,ik->i", F, nrm)
         Ft = np.einsum("ik,ik->i", F, tan)
         Vn = np.einsum("ik,ik->i", body.v_cp, nrm)
@@ -327,7 +207,7 @@ def solve_instant(
         half_ext = np.pi - 0.5 * wedge - WAKE_MARGIN
         theta_w = _clamp_to_exterior(theta_w, bis, half_ext)
         dref = max(delta, 1e-12)
-        if not singularities._REFERENCE:
+        if not reference:
             return _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta,
                                            gamma_prev, dt, core, delta, theta_w, dref, bis,
                                            half_ext, Vn, Fn, Vt, Ft, vscale, te, tol,
@@ -354,8 +234,8 @@ def solve_instant(
             e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
             # velocity at the wake-panel midpoint (its own contribution is zero there)
             mpt = (te + 0.5 * delta * e)[None, :]
-            qm = panels_velocity(pan.nodes, sigma, np.full(pan.n, gamma), mpt)[0]
-            qm += blob_velocity(vortex_pos, vortex_gamma, core, mpt)[0]
+            qm = panels_velocity(pan.nodes, sigma, np.full(pan.n, gamma), mpt, backend)[0]
+            qm += blob_velocity(vortex_pos, vortex_gamma, core, mpt, backend)[0]
             w = qm - body.v_te
             d_new = float(np.hypot(*w)) * dt
             th_raw = float(np.arctan2(w[1], w[0]))
@@ -385,7 +265,7 @@ def solve_instant(
             if not fallback:
                 raise _not_converged(max_iter, res_w)
             delta, theta_w = _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te,
-                                                   body.v_te, bis, half_ext, dt, P)
+                                                   body.v_te, bis, half_ext, dt, P, backend)
             e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
             fallback_used = True
         res_k = _kutta_residual(qa[0] + gamma * qb[0], qa[-1] + gamma * qb[-1], gamma, P,
@@ -405,7 +285,8 @@ def solve_instant(
         beta = np.zeros(0)
     else:
         phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
-                                       vortex_beta, core, te, delta, theta_w, gamma_w)
+                                       vortex_beta, core, te, delta, theta_w, gamma_w,
+                                       backend)
 
     return Instant(sigma, gamma, gamma * P, q, phi, beta, te, delta, theta_w, gamma_w,
                    it, res_n, res_k, res_w if lifting else 0.0, fallback_used)
@@ -455,12 +336,12 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
 
 
 def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, vortex_beta,
-                       core, te, delta, theta_w, gamma_w):
+                       core, te, delta, theta_w, gamma_w, backend: str = "numba"):
     """Surface potential with circulation: analytic at the anchor A off the body, the line
     integral of the velocity from A to the centre of panel i_le, then Q.t integrated round the
     surface both ways (jump Gamma at the TE). Returns (phi, unwrapped free-vortex angles)."""
     pan = body.panels
-    if not singularities._REFERENCE:
+    if backend != "numpy":
         # one compiled pass (wakepanel.lifting_potential); the NumPy reference follows
         return wakepanel.lifting_potential(
             pan.nodes, mats.i_le, np.ascontiguousarray(body.rot), mats.le_node, mats.anchor,
@@ -469,7 +350,7 @@ def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, v
             np.ascontiguousarray(vortex_pos[:, 1]),
             np.ascontiguousarray(vortex_gamma, dtype=float),
             np.ascontiguousarray(vortex_beta, dtype=float), core * core, te, float(delta),
-            float(theta_w), float(gamma_w), _GL_X, _GL_W)
+            float(theta_w), float(gamma_w), GL_X, GL_W)
     X0 = pan.nodes[mats.i_le] - body.rot @ mats.le_node  # inertial origin of the body frame
     anchor = X0 + body.rot @ mats.anchor
     path = X0 + mats.path @ body.rot.T
@@ -478,13 +359,15 @@ def _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma, v
     beta = _free_vortex_angles(vortex_pos, vortex_beta, anchor, body.rot)
     if len(vortex_gamma):
         phi_c += float(vortex_gamma @ beta) / TWO_PI
-        phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path) * path_w))
+        phi_c += float(np.sum(blob_velocity(vortex_pos, vortex_gamma, core, path, backend)
+                              * path_w))
     if gamma_w != 0.0:
         w_end = te + delta * np.array([np.cos(theta_w), np.sin(theta_w)])
         a_b, b_b = body.rot.T @ (te - anchor), body.rot.T @ (w_end - anchor)
-        ang = float(_angle_integral(a_b[None], b_b[None], np.zeros(2))[0])
+        ang = float(angle_integral(a_b[None], b_b[None], np.zeros(2))[0])
         phi_c += gamma_w * ang / TWO_PI
-        phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path) * path_w))
+        phi_c += float(np.sum(vortex_panel_velocity(te, w_end, gamma_w, path, backend)
+                              * path_w))
     return _integrate_surface_potential(phi_c, Qt, pan.length, mats.i_le), beta
 
 
@@ -547,46 +430,3 @@ def _integrate_surface_potential(phi_c, Qt, length, i0) -> np.ndarray:
     lo = h[:i0 + 1][::-1]
     phi[:i0 + 1] = (phi_c - (2.0 * np.cumsum(lo) - lo - lo[0]))[::-1]
     return phi
-
-
-# --------------------------------------------------------------------------------------------
-# Steady Hess-Smith
-# --------------------------------------------------------------------------------------------
-@dataclass
-class SteadySolution:
-    sigma: np.ndarray
-    gamma: float
-    qt: np.ndarray     # tangential velocity at the panel centres [m/s]
-    cp: np.ndarray     # 1 - (qt/U)^2
-    cl: float          # pressure-integrated lift coefficient (per chord)
-    cl_circulation: float  # -2 Gamma / (U c) (Kutta-Joukowski)
-    cm_le: float       # moment coefficient about the LE, nose-up positive
-
-
-def steady_solve(panels: Panels, alpha_rad: float, u_inf: float = 1.0) -> SteadySolution:
-    """Hess & Smith (1967) steady solve of a body in its body frame with freestream at angle
-    of attack ``alpha`` (flow (cos a, sin a) U): N source strengths + uniform vortex, Kutta
-    condition q_t,0 = -q_t,N-1 (equal speeds at the two trailing-edge panels)."""
-    n = panels.n
-    nrm, tan = panels.normal, panels.tangent
-    An, At, Bn, Bt = _self_influence(panels)
-    uinf = u_inf * np.array([np.cos(alpha_rad), np.sin(alpha_rad)])
-    M = np.zeros((n + 1, n + 1))
-    rhs = np.zeros(n + 1)
-    M[:n, :n] = An
-    M[:n, n] = Bn
-    rhs[:n] = -nrm @ uinf
-    M[n, :n] = At[0] + At[-1]
-    M[n, n] = Bt[0] + Bt[-1]
-    rhs[n] = -(tan[0] + tan[-1]) @ uinf
-    x = np.linalg.solve(M, rhs)
-    sigma, gamma = x[:n], x[n]
-    qt = At @ sigma + gamma * Bt + tan @ uinf
-    cp = 1.0 - (qt / u_inf) ** 2
-    chord = float(np.ptp(panels.nodes[:, 0]))
-    f = -(cp * panels.length)[:, None] * nrm / chord  # force coefficient, body axes
-    lift_dir = np.array([-np.sin(alpha_rad), np.cos(alpha_rad)])
-    r = panels.mid - panels.nodes[panels.i_le]
-    cm = float(np.sum(r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]) / chord)
-    return SteadySolution(sigma, float(gamma), qt, cp, float(f.sum(0) @ lift_dir),
-                          float(-2.0 * gamma * panels.perimeter / (u_inf * chord)), -cm)

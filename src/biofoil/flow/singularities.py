@@ -49,22 +49,6 @@ def resolve_backend(backend: str | None = None) -> str:
     return name
 
 
-# True: the public kernels dispatch to their NumPy references
-_REFERENCE = resolve_backend() == "numpy"
-
-
-class reference_kernels:
-    """Context manager: run the solver on the NumPy reference kernels (for benchmarks)."""
-
-    def __enter__(self):
-        global _REFERENCE
-        self._old, _REFERENCE = _REFERENCE, True
-        return self
-
-    def __exit__(self, *exc):
-        global _REFERENCE
-        _REFERENCE = self._old
-        return False
 
 
 # --------------------------------------------------------------------------------------------
@@ -211,10 +195,11 @@ _panels_velocity_par = _compiled(_panels_velocity_kernel, True)
 _panels_velocity_ser = _compiled(_panels_velocity_kernel, False)
 
 
-def panels_velocity(nodes, sigma, gamma, points):
+def panels_velocity(nodes, sigma, gamma, points, backend: str = "numba"):
     """Velocity (P, 2) at off-body ``points`` from source panels and per-panel vortex density
-    (numba; see :func:`panels_velocity_np` for the reference and the formulas above)."""
-    if _REFERENCE:
+    (numba; see :func:`panels_velocity_np` for the reference and the formulas above;
+    ``backend="numpy"`` runs the reference)."""
+    if backend == "numpy":
         return panels_velocity_np(nodes, np.asarray(sigma, float), np.asarray(gamma, float),
                                   points)
     out = np.empty((len(points), 2))
@@ -288,13 +273,13 @@ _blob_velocity_par = _compiled(_blob_velocity_kernel, True)
 _blob_velocity_ser = _compiled(_blob_velocity_kernel, False)
 
 
-def blob_velocity(src, strength, core, targets):
+def blob_velocity(src, strength, core, targets, backend: str = "numba"):
     """Velocity (P, 2) at ``targets`` from Krasny blobs (numba; see :func:`blob_velocity_np`).
     With ``targets is src`` this is the wake acting on itself (the self term is zero)."""
     p = len(targets)
     if len(src) == 0 or p == 0:
         return np.zeros((p, 2))
-    if _REFERENCE:
+    if backend == "numpy":
         return blob_velocity_np(src, strength, core, targets)
     ou = np.empty(p)
     ov = np.empty(p)
@@ -331,11 +316,11 @@ def _vortex_panel_kernel(ax, ay, bx, by, gamma, points, out):
         out[i, 1] = gamma * vy
 
 
-def vortex_panel_velocity(a, b, gamma, points):
+def vortex_panel_velocity(a, b, gamma, points, backend: str = "numba"):
     """Velocity (P, 2) at ``points`` of one straight vortex panel from ``a`` to ``b`` with
     uniform counter-clockwise density ``gamma`` (numba; reference
     :func:`vortex_panel_velocity_np`)."""
-    if _REFERENCE:
+    if backend == "numpy":
         return vortex_panel_velocity_np(a, b, gamma, points)
     pts = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
     out = np.empty((len(pts), 2))
@@ -391,168 +376,6 @@ def self_matrices(nodes, mid, nrm, tan):
             Bn[i] += uvx * nrm[i, 0] + uvy * nrm[i, 1]
             Bt[i] += uvx * tan[i, 0] + uvy * tan[i, 1]
     return An, At, Bn, Bt, S, TH
-
-
-@njit(cache=True, error_model="numpy")
-def dense_solve(A, B):
-    """X = A^-1 B by Gaussian elimination with partial pivoting (small dense systems, no BLAS
-    threads: their start-up dominated 40 x 40 solves on a busy machine). Raises on a
-    singular pivot."""
-    n = A.shape[0]
-    M = A.copy()
-    X = B.copy()
-    m = X.shape[1]
-    for k in range(n):
-        p = k
-        big = abs(M[k, k])
-        for i in range(k + 1, n):
-            if abs(M[i, k]) > big:
-                big = abs(M[i, k])
-                p = i
-        if big == 0.0:
-            raise ZeroDivisionError("singular matrix")
-        if p != k:
-            for j in range(n):
-                M[k, j], M[p, j] = M[p, j], M[k, j]
-            for j in range(m):
-                X[k, j], X[p, j] = X[p, j], X[k, j]
-        inv = 1.0 / M[k, k]
-        for i in range(k + 1, n):
-            f = M[i, k] * inv
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    M[i, j] -= f * M[k, j]
-                for j in range(m):
-                    X[i, j] -= f * X[k, j]
-    for k in range(n - 1, -1, -1):
-        inv = 1.0 / M[k, k]
-        for j in range(m):
-            s = X[k, j]
-            for i in range(k + 1, n):
-                s -= M[k, i] * X[i, j]
-            X[k, j] = s * inv
-    return X
-
-
-# --------------------------------------------------------------------------------------------
-# Panels acting on distant points: multipole expansion of the whole body (issue [speed])
-# --------------------------------------------------------------------------------------------
-# With q_j = sigma_j - i gamma_j the complex velocity w = u - i v of the panels is
-#     w(z) = sum_j q_j / 2pi  int_j ds / (z - z'),
-# and for |z - z_c| > R = max |z' - z_c| (z_c the node centroid),
-#     1 / (z - z') = sum_k (z' - z_c)^k / (z - z_c)^(k+1),
-# so w(z) = sum_{k<p} a_k / (z - z_c)^(k+1) with the exact panel moments
-#     a_k = sum_j q_j l_j / (2 pi (b_j - a_j)) [(b_j - z_c)^(k+1) - (a_j - z_c)^(k+1)] / (k+1)
-# (Greengard & Rokhlin 1987, the 2-D multipole expansion). The truncation error is at most
-#     sum_j |q_j| l_j / 2pi  (R / r)^p / (r - R),   r = |z - z_c|,
-# i.e. (1 / 1.5)^48 = 3.5e-9 of the monopole scale for r >= FAR_RADIUS R at FAR_ORDER = 48
-# terms; a point at r takes p = 48 ln 1.5 / ln(r / R) terms for the same bound (measured
-# on NACA 0012, 40 panels: 1.0e-10 of the largest velocity on r = 1.5 R). Points nearer than
-# FAR_RADIUS R are summed panel by panel (below).
-FAR_RADIUS = 1.5
-FAR_ORDER = 48
-# Nearer points: panels farther than PANEL_FAR lengths from the point use their own
-# five-term expansion (truncation (l / 2 |zeta|)^10 / 11 relative: 1.4e-11 at 6 l), the
-# others the exact integrals.
-PANEL_FAR = 6.0
-
-
-@njit(cache=True, error_model="numpy")
-def _panels_velocity_far_kernel(nodes, sigma, gamma, points, far_radius, order, out):
-    n = nodes.shape[0] - 1
-    zc = 0.0 + 0.0j
-    for j in range(n):
-        zc += nodes[j, 0] + 1j * nodes[j, 1]
-    zc /= n
-    R = 0.0
-    for j in range(n):
-        R = max(R, abs(nodes[j, 0] + 1j * nodes[j, 1] - zc))
-    a = np.zeros(order, dtype=np.complex128)
-    for j in range(n):
-        za = nodes[j, 0] + 1j * nodes[j, 1] - zc
-        zb = nodes[j + 1, 0] + 1j * nodes[j + 1, 1] - zc
-        dz = zb - za
-        f = (sigma[j] - 1j * gamma[j]) * abs(dz) / (TWO_PI * dz)
-        pa = za
-        pb = zb
-        for k in range(order):
-            a[k] += f * (pb - pa) / (k + 1)
-            pa *= za
-            pb *= zb
-    # the same bound (R / r)^p as at r_far with p terms: fewer terms farther out; p terms
-    # suffice beyond r2_min[p] = (R far_radius^(order / p))^2
-    r2_min = np.empty(order + 1)
-    for p in range(1, order + 1):
-        r2_min[p] = (R * far_radius ** (order / p)) ** 2
-    r2_far = r2_min[order]
-    for i in range(points.shape[0]):
-        px = points[i, 0]
-        py = points[i, 1]
-        zr = px - zc.real
-        zi = py - zc.imag
-        d2 = zr * zr + zi * zi
-        if d2 >= r2_far:
-            p = order
-            while p > 1 and d2 >= r2_min[p - 1]:
-                p -= 1
-            k = 1.0 / d2
-            inv = zr * k - 1j * (zi * k)
-            w = a[p - 1]
-            for k in range(p - 2, -1, -1):
-                w = w * inv + a[k]
-            w *= inv
-            out[i, 0] = w.real
-            out[i, 1] = -w.imag
-            continue
-        u = 0.0
-        v = 0.0
-        wx = 0.0 + 0.0j
-        for j in range(n):
-            ax = nodes[j, 0]
-            ay = nodes[j, 1]
-            dx = nodes[j + 1, 0] - ax
-            dy = nodes[j + 1, 1] - ay
-            l2 = dx * dx + dy * dy
-            zr = px - ax - 0.5 * dx
-            zi = py - ay - 0.5 * dy
-            d2 = zr * zr + zi * zi
-            if d2 >= PANEL_FAR * PANEL_FAR * l2:
-                # this panel's own expansion about its centre (odd moments vanish):
-                # int ds / (zeta - s e) = l/zeta + e^2 l^3 / (12 zeta^3) + e^4 l^5 / (80 zeta^5)
-                #   + e^6 l^7 / (448 zeta^7) + e^8 l^9 / (2304 zeta^9), e = (dx + i dy) / l
-                k = 1.0 / d2
-                inv = zr * k - 1j * (zi * k)
-                l = math.sqrt(l2)
-                e2 = (dx + 1j * dy) * (dx + 1j * dy) * inv * inv
-                ser = 1.0 + e2 * (1.0 / 12.0 + e2 * (1.0 / 80.0 + e2 * (1.0 / 448.0
-                                                                        + e2 / 2304.0)))
-                wx += (sigma[j] - 1j * gamma[j]) * l * inv * ser
-                continue
-            du, dv = panel_uv(px, py, ax, ay, nodes[j + 1, 0], nodes[j + 1, 1], sigma[j],
-                              gamma[j])
-            u += du
-            v += dv
-        out[i, 0] = (u + wx.real) / TWO_PI
-        out[i, 1] = (v - wx.imag) / TWO_PI
-
-
-def panels_velocity_far(nodes, sigma, gamma, points, far_radius: float = FAR_RADIUS,
-                        order: int = FAR_ORDER):
-    """:func:`panels_velocity` with the body's multipole expansion for points beyond
-    ``far_radius`` times the body radius (error bound above; measured in tests and
-    `biofoil bench`). Serial; the NumPy reference is :func:`panels_velocity_np`."""
-    if not far_radius > 1.0 or order < 1:
-        raise ValueError(f"far_radius must be > 1 and order >= 1, got {far_radius}, {order}")
-    if _REFERENCE:
-        return panels_velocity_np(nodes, np.asarray(sigma, float), np.asarray(gamma, float),
-                                  points)
-    out = np.empty((len(points), 2))
-    if len(points):
-        _panels_velocity_far_kernel(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
-                                    np.ascontiguousarray(gamma, float),
-                                    np.ascontiguousarray(points), float(far_radius), int(order),
-                                    out)
-    return out
 
 
 @njit(cache=True, error_model="numpy")

@@ -18,11 +18,11 @@ import numpy as np
 from numba import njit
 
 from ..body.geometry import Panels
+from .farfield import panels_velocity_far
 from .panel import Instant
 from .singularities import (
     blob_velocity,
     panels_velocity,
-    panels_velocity_far,
     vortex_panel_velocity,
 )
 
@@ -47,26 +47,27 @@ class Wake:
 
 
 def flow_velocity(panels: Panels, sol: Instant, wake: Wake, core: float,
-                  points: np.ndarray) -> np.ndarray:
+                  points: np.ndarray, backend: str = "numba") -> np.ndarray:
     """Total velocity (P, 2) at off-body ``points``: source and bound-vortex panels, the wake
     panel and the free vortices (Krasny blobs)."""
     n = panels.n
-    u = panels_velocity(panels.nodes, sol.sigma, np.full(n, sol.gamma), points)
+    u = panels_velocity(panels.nodes, sol.sigma, np.full(n, sol.gamma), points, backend)
     if sol.delta > 0.0 and sol.gamma_w != 0.0:
         a, b = sol.wake_panel
-        u += vortex_panel_velocity(a, b, sol.gamma_w, points)
+        u += vortex_panel_velocity(a, b, sol.gamma_w, points, backend)
     if wake.m:
-        u += blob_velocity(wake.pos, wake.gamma, core, points)
+        u += blob_velocity(wake.pos, wake.gamma, core, points, backend)
     return u
 
 
-def shed_and_convect(panels: Panels, sol: Instant, wake: Wake, core: float, dt: float) -> Wake:
+def shed_and_convect(panels: Panels, sol: Instant, wake: Wake, core: float, dt: float,
+                     backend: str = "numba") -> Wake:
     """Convect the free vortices with the local velocity and append the vortex shed from the
     wake panel (returns a new Wake; inputs are not modified)."""
     if sol.delta == 0.0:  # non-lifting: nothing is shed
         if wake.m == 0:
             return wake
-        u = flow_velocity(panels, sol, wake, core, wake.pos)
+        u = flow_velocity(panels, sol, wake, core, wake.pos, backend)
         return Wake(wake.pos + dt * u, wake.gamma.copy(), sol.beta.copy())
     a, b = sol.wake_panel
     mid = 0.5 * (a + b)
@@ -75,10 +76,11 @@ def shed_and_convect(panels: Panels, sol: Instant, wake: Wake, core: float, dt: 
     # the earlier vortices only
     # distant vortices see the body's multipole expansion (singularities.py, error < 1e-8
     # of the local velocity)
-    u = panels_velocity_far(panels.nodes, sol.sigma, np.full(panels.n, sol.gamma), pts)
+    u = panels_velocity_far(panels.nodes, sol.sigma, np.full(panels.n, sol.gamma), pts,
+                            backend=backend)
     if wake.m:
-        u += blob_velocity(wake.pos, wake.gamma, core, pts)
-        u[:-1] += vortex_panel_velocity(a, b, sol.gamma_w, wake.pos)
+        u += blob_velocity(wake.pos, wake.gamma, core, pts, backend)
+        u[:-1] += vortex_panel_velocity(a, b, sol.gamma_w, wake.pos, backend)
     return Wake(pts + dt * u, np.append(wake.gamma, sol.wake_panel_circulation),
                 np.append(sol.beta, np.nan))
 
@@ -136,14 +138,13 @@ def _in_bounding_box(pos, nodes):
     return out[:n]
 
 
-def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float) -> np.ndarray:
+def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float,
+                  backend: str = "numba") -> np.ndarray:
     """Impulse of the fluid per unit span [kg m/s per m], inertial frame (Wu 1981; Saffman,
     *Vortex Dynamics*, 1992, section 3.2): rho (sum_j Gamma_j (y_j, -x_j) over the wake panel
     and the shed vortices + closed-surface integral of x cross (n cross q) with q the exterior
     velocity and n the body's outward normal). Checked against M_a U for potential flow."""
-    from . import singularities
-
-    if not singularities._REFERENCE:
+    if backend != "numpy":
         if sol.delta > 0.0:
             a, b = sol.wake_panel
             wm, wg = 0.5 * (a + b), sol.wake_panel_circulation
@@ -180,12 +181,10 @@ def _impulse_kernel(normal, q, mid, length, pos, gamma, wmx, wmy, wg):
 
 
 def amalgamate(wake: Wake, center: np.ndarray, d_far: float, frac: float,
-               parity: int = 0) -> tuple[Wake, int]:
+               parity: int = 0, backend: str = "numba") -> tuple[Wake, int]:
     """Far-wake amalgamation (compiled; :func:`amalgamate_np` is the reference and documents
     the rule)."""
-    from . import singularities
-
-    if singularities._REFERENCE or wake.m < 2:
+    if backend == "numpy" or wake.m < 2:
         return amalgamate_np(wake, center, d_far, frac, parity)
     pos, gam, beta, n = _amalgamate_kernel(np.ascontiguousarray(wake.pos),
                                            np.ascontiguousarray(wake.gamma),

@@ -16,7 +16,7 @@ so a pass costs one N x N product A^-1 C_n (C the unit wake panel's velocity at 
 points), the Kutta quadratic from rows 0 and N-1 of A_t, and the N-panel + M-vortex velocity at
 the panel midpoint: no allocation and no Python inside the loop.
 
-The NumPy reference is the Python loop in :func:`panel.solve_instant` (``reference_kernels()``
+The NumPy reference is the Python loop in :func:`panel.solve_instant` (``backend="numpy"``
 selects it); tests assert both give the same instant.
 
 Core module: numpy + numba.

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..body.vehicle import Schedule, VertebraBody
 from ..config import FreeCase
+from ..flow.singularities import resolve_backend
 from .clock import Simulation, StepOutput
 from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_difference
 from .model import UnsteadyFlow, rotation
@@ -32,10 +33,11 @@ def neutral_span(mass: float, rho: float, area: float) -> float:
     return mass / (rho * area)
 
 
-def make_vehicle(case: FreeCase):
+def make_vehicle(case: FreeCase, backend: str = "numba"):
     """(VertebraBody, Schedule, RigidBody, span) of a case."""
     b, v = case.body, case.vehicle
-    vb = VertebraBody(b.chord, b.thickness, b.n_panels, v.x1_c, v.x2_c, v.n_vertebrae)
+    vb = VertebraBody(b.chord, b.thickness, b.n_panels, v.x1_c, v.x2_c, v.n_vertebrae,
+                      backend)
     sched = Schedule(tuple(case.schedule.times), tuple(np.radians(case.schedule.theta_te_deg)))
     span = v.span if v.span is not None else neutral_span(v.mass, case.solver.rho, vb.area(0.0))
     return vb, sched, RigidBody(v.mass, v.inertia), span
@@ -62,9 +64,10 @@ class Swimmer:
     through the phases of the paper's Fig. 2 and returns a ``StepOutput``; it records,
     checks and writes nothing (the clock does). Controllers steer with :meth:`command`."""
 
-    def __init__(self, case: FreeCase):
+    def __init__(self, case: FreeCase, backend: str | None = None):
         self.case = case
-        self.vb, self.schedule, self.rigid, self.span = make_vehicle(case)
+        self.backend = resolve_backend(backend)
+        self.vb, self.schedule, self.rigid, self.span = make_vehicle(case, self.backend)
         s = case.solver
         c = case.body.chord
         self.ref = np.array([case.vehicle.cg_c * c, 0.0])
@@ -72,7 +75,7 @@ class Swimmer:
                                  s.core_c * c, lifting=case.body.lifting, u_ref=case.u_ref,
                                  rho=s.rho, tol=s.tol, max_iter=s.max_iter,
                                  wake_fallback=s.wake_fallback == "kinematic",
-                                 amalgamation=amalgamation(s, c))
+                                 amalgamation=amalgamation(s, c), backend=self.backend)
         self.coupling = COUPLINGS[case.vehicle.coupling]
         self.dt = s.dt
         self.k = 0
@@ -167,9 +170,11 @@ class Swimmer:
         return np.array([self.state.x, self.state.y]) + (nodes - self.ref) @ R.T
 
 
-def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None) -> FreeRecord:
-    """Run a free-swimming case. Raises SimulationDiverged with the partial FreeRecord."""
-    sw = Swimmer(case)
+def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None,
+             backend: str | None = None) -> FreeRecord:
+    """Run a free-swimming case on ``backend`` ("numba" | "numpy"; None: BIOFOIL_BACKEND).
+    Raises SimulationDiverged with the partial FreeRecord."""
+    sw = Swimmer(case, backend)
     n = int(round(case.solver.t_end / case.solver.dt))
     recs = sw.recorders(case.output.every)
     Simulation(sw, n, recorders=recs, checks=sw.checks(), progress=progress).run()

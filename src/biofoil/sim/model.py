@@ -20,9 +20,10 @@ import numpy as np
 
 from ..body.geometry import Panels
 from ..body.kinematics import Pose
-from ..flow import singularities, wakepanel
+from ..flow import wakepanel
 from ..flow.loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
 from ..flow.panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
+from ..flow.singularities import resolve_backend
 from ..flow.wake import Wake, amalgamate, keep_out_of_body, shed_and_convect
 
 
@@ -85,7 +86,7 @@ class UnsteadyFlow:
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
                  lifting: bool = True, u_ref: float = 1.0, rho: float = 1000.0,
                  tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False,
-                 amalgamation: tuple[float, float] | None = None):
+                 amalgamation: tuple[float, float] | None = None, backend: str | None = None):
         self.ref_point = np.asarray(ref_point, dtype=float)
         self.dt = float(dt)
         self.core = float(core)
@@ -97,6 +98,9 @@ class UnsteadyFlow:
         self.wake_fallback = bool(wake_fallback)
         # far-wake amalgamation (d_far [m], frac) or None (wake.amalgamate)
         self.amalgamation = amalgamation
+        # the kernels, chosen once: "numba" (compiled) or "numpy" (the reference); None reads
+        # BIOFOIL_BACKEND (default numba)
+        self.backend = resolve_backend(backend)
         self.state = FlowState()
         self._last: StepResult | None = None
         self.shape_version = 0
@@ -118,7 +122,7 @@ class UnsteadyFlow:
         self._contour = contour.copy()
         self.shape_version += 1
         self.body_panels = Panels.from_nodes(contour)
-        self.mats: BodyMatrices = body_matrices(self.body_panels)
+        self.mats: BodyMatrices = body_matrices(self.body_panels, self.backend)
 
     # -- phase 1 --------------------------------------------------------------------------
     def place(self, pose: Pose, shape_velocity: np.ndarray | None = None) -> BodyInstant:
@@ -126,7 +130,7 @@ class UnsteadyFlow:
         control point and of the TE node (rigid motion + ``shape_velocity`` (N+1, 2), the
         body-frame velocity of the nodes due to deformation)."""
         R = rotation(pose.theta)
-        if not singularities._REFERENCE:
+        if self.backend != "numpy":
             sv = (np.zeros((0, 2)) if shape_velocity is None
                   else np.ascontiguousarray(shape_velocity, dtype=float))
             nodes, mid, tan, nrm, length, v_cp, v_te = wakepanel.place(
@@ -160,11 +164,11 @@ class UnsteadyFlow:
             guess = (st.guess_body[0], st.guess_body[1] + pose.theta)
         sol = solve_instant(body, self.mats, st.wake.pos, st.wake.gamma, st.wake.beta,
                             st.gamma_bound, self.dt, self.core, guess, self.lifting,
-                            self.tol, self.max_iter, self.wake_fallback)
+                            self.tol, self.max_iter, self.wake_fallback, self.backend)
         st.phi_hist = (st.phi_hist + [sol.phi])[-3:]
         pan = body.panels
         dpdt = dphi_dt(st.phi_hist, self.dt)
-        if singularities._REFERENCE:
+        if self.backend == "numpy":
             cp = pressure_coefficient(sol.q, body.v_cp, dpdt, self.u_ref)
             fx, fy, m = integrate_loads(cp, pan.normal, pan.length, pan.mid,
                                         np.array([pose.x, pose.y]))
@@ -186,12 +190,13 @@ class UnsteadyFlow:
         if res is None:
             raise RuntimeError("advance() before solve()")
         st = self.state
-        st.wake = shed_and_convect(res.panels, res.sol, st.wake, self.core, self.dt)
+        st.wake = shed_and_convect(res.panels, res.sol, st.wake, self.core, self.dt,
+                                   self.backend)
         st.n_adv += 1
         if self.amalgamation is not None:
             d_far, frac = self.amalgamation
             st.wake, n = amalgamate(st.wake, np.array([res.pose.x, res.pose.y]), d_far,
-                                    frac, st.n_adv)
+                                    frac, st.n_adv, self.backend)
             st.vortices_merged += n
         st.gamma_bound = res.sol.gamma_bound
         if self.lifting:

@@ -29,6 +29,7 @@ class Record:
     u_ref: float
     rho: float
     moment_point_c: float
+    backend: str = "numba"  # the kernels that computed it (sim.model.UnsteadyFlow.backend)
     time: list = field(default_factory=list)
     x: list = field(default_factory=list)
     y: list = field(default_factory=list)
@@ -115,6 +116,7 @@ class FlowRecorder(Recorder):
 
     def __init__(self, rec: Record, flow, every: int = 1):
         self.rec, self.flow, self.every = rec, flow, max(1, int(every))
+        rec.backend = flow.backend
 
     def record(self, out: StepOutput) -> None:
         self.rec.add(out.instant, out.wake.m, out.extra.get("loads"))
@@ -137,12 +139,13 @@ class VehicleRecorder(FlowRecorder):
     def __init__(self, rec: FreeRecord, swimmer, every: int = 1):
         super().__init__(rec, swimmer.flow, every)
         self.mass, self.span, self.rho = swimmer.rigid.mass, swimmer.span, swimmer.flow.rho
+        self.backend = swimmer.flow.backend
 
     def record(self, out: StepOutput) -> None:
         r, rec = out.instant, self.rec
         super().record(out)
         rec.theta_te.append(out.extra["theta_te"])
-        pf = self.span * fluid_impulse(r.panels, r.sol, out.wake, self.rho)
+        pf = self.span * fluid_impulse(r.panels, r.sol, out.wake, self.rho, self.backend)
         rec.impulse_x.append(self.mass * r.pose.u + pf[0])
         rec.impulse_y.append(self.mass * r.pose.v + pf[1])
 

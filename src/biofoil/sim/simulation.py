@@ -48,7 +48,8 @@ def amalgamation(solver, chord: float) -> tuple[float, float] | None:
     return solver.amalgamate_far_c * chord, solver.amalgamate_frac
 
 
-def make_flow(case: Case) -> UnsteadyFlow:
+def make_flow(case: Case, backend: str | None = None) -> UnsteadyFlow:
+    """The flow of a prescribed-motion case on ``backend`` (None: BIOFOIL_BACKEND)."""
     b, s = case.body, case.solver
     c = b.chord
     contour = make_contour(b.shape, b.n_panels, b.chord)
@@ -56,7 +57,7 @@ def make_flow(case: Case) -> UnsteadyFlow:
     return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
                         lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
                         max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic",
-                        amalgamation=amalgamation(s, c))
+                        amalgamation=amalgamation(s, c), backend=backend)
 
 
 class PrescribedBody:
@@ -85,11 +86,12 @@ class PrescribedBody:
 
 
 def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
-             keep_flow: bool = False, flow: UnsteadyFlow | None = None) -> Record:
+             keep_flow: bool = False, flow: UnsteadyFlow | None = None,
+             backend: str | None = None) -> Record:
     """Run a prescribed-motion case (on ``flow`` if given, a fresh :func:`make_flow` else).
     Raises SimulationDiverged (with the partial record) if a step fails to converge or
     produces non-finite values."""
-    flow = flow if flow is not None else make_flow(case)
+    flow = flow if flow is not None else make_flow(case, backend)
     body = PrescribedBody(flow, make_motion(case), case.solver.dt)
     n = int(round(case.solver.t_end / case.solver.dt))
     rec = FlowRecorder(Record(case.body.chord, case.u_ref, case.solver.rho, reference_c(case)),

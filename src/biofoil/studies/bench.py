@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from .. import __version__
+from ..defaults import PAPER
 from ..io import git_hash
 
 TARGETS = {
@@ -65,13 +66,13 @@ def wake_kernel(ms, repeats, numpy_max_m):
     return rows
 
 
-def _vehicle_flow(n_panels=40, dt=0.0025):
+def _vehicle_flow(n_panels=PAPER.n_panels, dt=PAPER.dt, backend="numba"):
     from ..body.vehicle import VertebraBody
     from ..sim.model import UnsteadyFlow
 
-    vb = VertebraBody(n_panels=n_panels)
-    return UnsteadyFlow(vb.contour(0.0), np.array([0.12 * vb.chord, 0.0]), dt,
-                        0.02 * vb.chord, u_ref=1.0), vb
+    vb = VertebraBody(n_panels=n_panels, backend=backend)
+    return UnsteadyFlow(vb.contour(0.0), np.array([PAPER.cg_c * vb.chord, 0.0]), dt,
+                        PAPER.core_c * vb.chord, u_ref=1.0, backend=backend), vb
 
 
 def _synthetic_wake(m, chord=0.612):
@@ -88,26 +89,25 @@ def _synthetic_wake(m, chord=0.612):
 def step_time(ms, repeats, reference_max_m):
     """Time of one full step (solve + shed/convect) at 40 panels with a wake of M vortices."""
     from ..body.kinematics import Pose
-    from ..flow.singularities import reference_kernels
 
     rows = []
     pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
     for m in ms:
-        flow, _ = _vehicle_flow()
+        flows = {b: _vehicle_flow(backend=b)[0] for b in ("numba", "numpy")}
         wake = _synthetic_wake(m)
 
-        def one(flow=flow, wake=wake):
+        def one(backend="numba", wake=wake, flows=flows):
+            flow = flows[backend]
             flow.state.wake = wake
             flow.state.phi_hist = []
-            flow.solve(0.0025, pose)
+            flow.solve(PAPER.dt, pose)
             flow.advance()
 
         one()
         t_nb = _timeit(one, repeats, 5)
         row = {"M": m, "numba_ms": 1e3 * t_nb}
         if m <= reference_max_m:
-            with reference_kernels():
-                t_np = _timeit(one, max(1, repeats - 1), 2)
+            t_np = _timeit(lambda: one("numpy"), max(1, repeats - 1), 2)
             row.update({"numpy_ms": 1e3 * t_np, "speedup": t_np / t_nb})
         rows.append(row)
     return rows
@@ -116,7 +116,7 @@ def step_time(ms, repeats, reference_max_m):
 AMALGAMATION = {"amalgamate_far_c": 3.0, "amalgamate_frac": 0.1}
 
 
-def reference_run(n_steps, approximate: bool = False):
+def reference_run(n_steps, approximate: bool = False, backend: str = "numba"):
     """The free-swimming reference: 40 panels, dt = 0.0025 s, a gentle turn (theta_TE 0 -> 5
     deg over 1 s from t = 0.25 s), ``n_steps`` steps; returns (wall [s], final state)."""
     from ..config import parse_case
@@ -127,7 +127,7 @@ def reference_run(n_steps, approximate: bool = False):
     case = parse_case({"schedule": {"times": [0.25, 1.25], "theta_te_deg": [0.0, 5.0]},
                        "solver": solver, "output": {"n_snapshots": 0}})
     t = time.perf_counter()
-    rec = run_free(case)
+    rec = run_free(case, backend=backend)
     wall = time.perf_counter() - t
     a = rec.arrays()
     return wall, np.array([a["x"][-1], a["y"][-1], a["theta"][-1]]), len(rec.final_wake)
@@ -137,31 +137,31 @@ def deforming_step(repeats):
     """Time of one step at M = 0 while the body deforms (body matrices rebuilt every step),
     numba and NumPy reference side by side [ms]."""
     from ..body.kinematics import Pose
-    from ..flow.singularities import reference_kernels
 
-    flow, vb = _vehicle_flow()
+    built = {b: _vehicle_flow(backend=b) for b in ("numba", "numpy")}
     pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
     angles = iter(np.radians(np.linspace(0.0, 20.0, 100_000)))
 
-    def one():
+    def one(backend="numba"):
+        flow, vb = built[backend]
         th = next(angles)
         flow.set_shape(vb.contour(th))
         flow.state.wake = _synthetic_wake(0)
         flow.state.phi_hist = []
-        flow.solve(0.0025, pose, vb.contour_rate(th, 1.0))
+        flow.solve(PAPER.dt, pose, vb.contour_rate(th, 1.0))
         flow.advance()
 
     one()
     t_nb = _timeit(one, repeats, 5)
-    with reference_kernels():
-        t_np = _timeit(one, max(1, repeats - 1), 3)
+    t_np = _timeit(lambda: one("numpy"), max(1, repeats - 1), 3)
     return {"numba_ms": 1e3 * t_nb, "numpy_ms": 1e3 * t_np, "speedup": t_np / t_nb}
 
 
 def multipole_error():
     """Largest error of the body multipole (panels on distant vortices) over a synthetic
     20-chord wake, relative to the largest panel-induced velocity there."""
-    from ..flow.singularities import panels_velocity_far, panels_velocity_np
+    from ..flow.farfield import panels_velocity_far
+    from ..flow.singularities import panels_velocity_np
 
     flow, _ = _vehicle_flow()
     pan = flow.body_panels
@@ -173,7 +173,7 @@ def multipole_error():
     return {"points": len(pts), "max_error_relative": float(err / np.abs(ref).max())}
 
 
-def training_cases(n):
+def training_cases(n, backend: str = "numba"):
     """Wall time of ``n`` paper training cases (700 steps each), serial."""
     from ..config import parse_case
     from ..sim.freeswim import run_free
@@ -184,7 +184,7 @@ def training_cases(n):
     for a, b, c in combos:
         run_free(parse_case({"schedule": {"times": [0.25, 0.5, 0.75, 1.0],
                                           "theta_te_deg": [0.0, a, b, c]},
-                             "output": {"n_snapshots": 0}}))
+                             "output": {"n_snapshots": 0}}), backend=backend)
     return time.perf_counter() - t
 
 
@@ -210,10 +210,7 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     # the NumPy reference on the run's first steps (all of it would take many minutes)
     n_pre = 200 if quick else 500
     w_pre, _, _ = reference_run(n_pre)
-    from ..flow.singularities import reference_kernels
-
-    with reference_kernels():
-        w_pre_np, _, _ = reference_run(n_pre)
+    w_pre_np, _, _ = reference_run(n_pre, backend="numpy")
     out["reference_run_prefix"] = {"steps": n_pre, "wall_s": w_pre, "numpy_wall_s": w_pre_np,
                                    "speedup": w_pre_np / w_pre}
     out["reference_run"] = {"steps": n_ref, "wall_s_direct": w_d, "wall_s_approximate": w_a,
@@ -224,10 +221,7 @@ def run_bench(quick: bool = False, progress=None) -> dict:
     note("training cases")
     n_tc = 2 if quick else 8
     wt = training_cases(n_tc)
-    from ..flow.singularities import reference_kernels
-
-    with reference_kernels():
-        wt_np = training_cases(1)
+    wt_np = training_cases(1, backend="numpy")
     out["training_cases"] = {"n": n_tc, "wall_s": wt, "per_case_s": wt / n_tc,
                              "numpy_reference_per_case_s": wt_np,
                              "speedup": wt_np / (wt / n_tc)}
