@@ -160,7 +160,8 @@ def test_body_multipole_within_its_error_bound(ratio):
     mono = np.sum(np.abs(sigma - 1j * gamma) * length) / (2 * np.pi)
     r = ratio * R * 1.0001
     # farther points take fewer terms for the same (R / r)^p as at FAR_RADIUS R
-    bound = mono * (1 / farfield.FAR_RADIUS) ** farfield.FAR_ORDER / (r - R) + 1e-14 * np.abs(ref).max()
+    bound = (mono * (1 / farfield.FAR_RADIUS) ** farfield.FAR_ORDER / (r - R)
+             + 1e-14 * np.abs(ref).max())
     assert err.max() <= bound
     assert err.max() <= 1e-8 * np.abs(ref).max()
     # nearer points: per-panel expansions beyond PANEL_FAR lengths, exact integrals inside
