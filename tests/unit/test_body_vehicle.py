@@ -3,7 +3,6 @@ length equal to the chord at any deflection, the fifth-order ramp's end conditio
 schedules' rate is the derivative of their angle, and the compiled skin against its NumPy
 reference (1e-12)."""
 
-import dataclasses
 import math
 
 import numpy as np
@@ -11,19 +10,6 @@ import pytest
 
 from biofoil.body.geometry import Panels, naca4, naca4_thickness
 from biofoil.body.vehicle import Schedule, VertebraBody, paper_schedule, ramp5
-
-
-def _numpy_contours(angles) -> list[np.ndarray]:
-    """Contours by the NumPy reference skin (``backend="numpy"``; on a tree without that
-    field, the module-wide reference switch)."""
-    if "backend" in {f.name for f in dataclasses.fields(VertebraBody)}:
-        vb = VertebraBody(backend="numpy")
-        return [vb.contour(a) for a in angles]
-    from biofoil.flow import singularities as sg
-
-    with sg.reference_kernels():
-        vb = VertebraBody()
-        return [vb.contour(a) for a in angles]
 
 
 @pytest.mark.parametrize("n, chord", [(40, 0.612), (80, 1.0)])
@@ -91,7 +77,8 @@ def test_compiled_skin_matches_numpy_reference():
     """The numba skin against the NumPy one at several deflections: 1e-12 relative to c."""
     angles = np.radians([-30.0, -4.0, 0.0, 17.0, 30.0])
     compiled = VertebraBody()
-    refs = _numpy_contours(angles)
+    ref = VertebraBody(backend="numpy")
+    refs = [ref.contour(a) for a in angles]
     for a, r in zip(angles, refs, strict=True):
         np.testing.assert_allclose(compiled.contour(a), r, rtol=0, atol=1e-12 * compiled.chord)
 

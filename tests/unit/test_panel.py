@@ -2,9 +2,6 @@
 flow (circular cylinder), the solver's own conditions (no penetration, Kelvin, Kutta) checked
 from its output, thin-airfoil lift, and the compiled path against the NumPy reference."""
 
-import contextlib
-import inspect
-
 import numpy as np
 import pytest
 
@@ -18,17 +15,6 @@ from biofoil.flow.panel import (
 )
 
 NONE2, NONE = np.zeros((0, 2)), np.zeros(0)
-
-
-def on(backend, fn, *args, **kw):
-    """fn on the given kernels (``backend=`` where the function takes it)."""
-    if "backend" in inspect.signature(fn).parameters:
-        return fn(*args, backend=backend, **kw)
-    from biofoil.flow import singularities as sg
-
-    ctx = sg.reference_kernels() if backend == "numpy" else contextlib.nullcontext()
-    with ctx:
-        return fn(*args, **kw)
 
 
 def _angle(p: Panels) -> np.ndarray:
@@ -73,9 +59,9 @@ def test_translating_cylinder_is_the_exact_dipole(backend):
     absolute surface speed of the dipole flow is U everywhere (1e-10)."""
     U = 1.3
     p, body = _translating_cylinder(U)
-    mats = on(backend, body_matrices, p)
-    sol = on(backend, solve_instant, body, mats, NONE2, NONE, NONE, 0.0, 0.01, 0.02, None,
-             lifting=False)
+    mats = body_matrices(p, backend=backend)
+    sol = solve_instant(body, mats, NONE2, NONE, NONE, 0.0, 0.01, 0.02, None,
+                        lifting=False, backend=backend)
     vn = np.einsum("ik,ik->i", sol.q - body.v_cp, p.normal)
     assert np.max(np.abs(vn)) < 1e-13 * U
     assert sol.residual_normal < 1e-13
@@ -93,7 +79,7 @@ def _lifting_instant(backend, n=40):
     pa = Panels.from_nodes(naca4("0012", n, 1.0))
     c, s = np.cos(-0.1), np.sin(-0.1)
     R = np.array([[c, -s], [s, c]])
-    mats = on(backend, body_matrices, pa)
+    mats = body_matrices(pa, backend=backend)
     pi = Panels.from_nodes(pa.nodes @ R.T)
     v = np.array([-1.0, 0.0])
     body = BodyInstant(pi, np.tile(v, (pa.n, 1)), v, R)
@@ -101,8 +87,8 @@ def _lifting_instant(backend, n=40):
     pos = np.column_stack([rng.uniform(1.2, 2.0, 5), rng.uniform(-0.3, 0.3, 5)])
     g = rng.normal(scale=0.01, size=5)
     gamma_prev = -g.sum() - 0.002
-    sol = on(backend, solve_instant, body, mats, pos, g, np.full(5, np.nan), gamma_prev, 0.01,
-             0.02, None, lifting=True)
+    sol = solve_instant(body, mats, pos, g, np.full(5, np.nan), gamma_prev, 0.01,
+                        0.02, None, lifting=True, backend=backend)
     return body, gamma_prev, sol
 
 

@@ -2,9 +2,6 @@
 motion of point vortices, the keep-out rule, the added-mass impulse of a translating
 cylinder, and the compiled kernels against their NumPy references (1e-12)."""
 
-import contextlib
-import inspect
-
 import numpy as np
 import pytest
 
@@ -22,17 +19,6 @@ from biofoil.flow.wake import (
 
 CORE = 0.002
 NONE2, NONE = np.zeros((0, 2)), np.zeros(0)
-
-
-def on(backend, fn, *args, **kw):
-    """fn on the given kernels (``backend=`` where the function takes it)."""
-    if "backend" in inspect.signature(fn).parameters:
-        return fn(*args, backend=backend, **kw)
-    from biofoil.flow import singularities as sg
-
-    ctx = sg.reference_kernels() if backend == "numpy" else contextlib.nullcontext()
-    with ctx:
-        return fn(*args, **kw)
 
 
 def _far_body(wake: Wake, offset=1.0e3):
@@ -136,14 +122,14 @@ def test_impulse_of_a_translating_cylinder_is_added_mass_times_velocity(backend)
     sol = solve_instant(body, body_matrices(p), NONE2, NONE, NONE, 0.0, 0.01, CORE, None,
                         lifting=False)
     rho = 1000.0
-    imp = on(backend, fluid_impulse, p, sol, Wake(), rho)
+    imp = fluid_impulse(p, sol, Wake(), rho, backend=backend)
     np.testing.assert_allclose(imp, rho * np.pi * 0.25 * V, rtol=5e-3)
 
 
 def test_fluid_impulse_compiled_matches_numpy():
     pan, sol, w = _lifting()
-    a = on("numba", fluid_impulse, pan, sol, w, 1000.0)
-    b = on("numpy", fluid_impulse, pan, sol, w, 1000.0)
+    a = fluid_impulse(pan, sol, w, 1000.0, backend="numba")
+    b = fluid_impulse(pan, sol, w, 1000.0, backend="numpy")
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(b)))
 
 
@@ -155,7 +141,7 @@ def test_amalgamate_compiled_matches_reference_and_conserves_moments():
     pos = np.column_stack([np.linspace(5, 12, m), 0.05 * rng.normal(size=m)])
     g = np.abs(rng.normal(size=m)) * np.where(np.arange(m) % 8 < 4, 1.0, -1.0)
     w = Wake(pos, g, rng.uniform(-1, 1, m))
-    a, na = amalgamate(w, np.zeros(2), 4.0, 0.2, parity=1)
+    a, na = amalgamate(w, np.zeros(2), 4.0, 0.2, parity=1, backend="numba")
     b, nb = amalgamate_np(w, np.zeros(2), 4.0, 0.2, parity=1)
     assert na == nb > 0 and a.m == w.m - na
     for x, y in ((a.pos, b.pos), (a.gamma, b.gamma), (a.beta, b.beta)):

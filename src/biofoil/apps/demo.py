@@ -66,7 +66,8 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     info = {"wall_s": time.perf_counter() - t_start, "validation_s": t_val,
             "navigation_s": t_nav, "steps": len(res.error_c), "dt_s": case.solver.dt,
             "n_panels": case.body.n_panels, "chord_m": case.body.chord,
-            "backend": _backend(), "n_vortices": len(res.record.snapshots[-1][2]),
+            "backend": getattr(res.record, "backend", None) or _backend(),
+            "n_vortices": len(res.record.snapshots[-1][2]),
             "t_last_snapshot_s": res.record.snapshots[-1][0],
             "n_frames": min(len(res.record.snapshots), ANIMATION_FRAMES),
             "snapshot_every_s": SNAPSHOT_EVERY_S, "sampling_s": SAMPLING_S, "quick": quick}
@@ -133,7 +134,8 @@ def animate(res, case, path: Path, max_frames: int = ANIMATION_FRAMES) -> Path:
 
 
 def _backend() -> str:
-    """The kernels' backend (BIOFOIL_BACKEND), or "unknown" where it cannot be read."""
+    """The kernels' backend from BIOFOIL_BACKEND (when the record does not say), or
+    "unknown" where it cannot be read."""
     try:
         from ..flow.singularities import resolve_backend
 
