@@ -520,6 +520,19 @@ class SweepOptions(_Options):
             self._tables = {k: v for k, v in data.items() if k in ("body", "vehicle", "solver")}
         return self
 
+    def check_resumable(self) -> None:
+        """A ConfigError when --output holds a sweep.json that cannot be read (checked once the
+        output is known to be a writable directory)."""
+        import json
+
+        meta = self.output / "sweep.json"
+        if meta.exists():
+            try:
+                json.loads(meta.read_text())["spec"]
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                raise ConfigError(f"{meta}: corrupt sweep file ({exc.__class__.__name__}); use "
+                                  "another output directory") from None
+
     @property
     def base_tables(self) -> dict:
         """The base case's [body], [vehicle] and [solver] tables (none without --base)."""

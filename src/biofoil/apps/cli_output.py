@@ -131,41 +131,44 @@ def setup(quiet: bool, verbose: bool) -> Out:
     return Out(quiet, verbose)
 
 
-def command(app: typer.Typer, name: str | None = None):
-    """Register ``fn(out, ...)`` as a command that also takes -q/--quiet and -v/--verbose:
+def command(fn):
+    """``fn(out, ...)`` as a command callback that also takes -q/--quiet and -v/--verbose:
     ``out`` is :func:`setup`'s :class:`Out`, and a bad-input exception the command lets
     through is its ``error:`` line with exit code 2."""
+    sig = inspect.signature(fn, eval_str=True)
+    for p in sig.parameters.values():  # help shown as written: rich took [s] for markup
+        if getattr(p.default, "help", None):
+            p.default.help = escape(p.default.help)
+    params = list(sig.parameters.values())[1:] + [
+        inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=d, annotation=bool)
+        for n, d in (("quiet", QUIET), ("verbose", VERBOSE))]
 
-    def deco(fn):
-        sig = inspect.signature(fn, eval_str=True)
-        for p in sig.parameters.values():  # help shown as written: rich took [s] for markup
-            if getattr(p.default, "help", None):
-                p.default.help = escape(p.default.help)
-        params = list(sig.parameters.values())[1:] + [
-            inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=d, annotation=bool)
-            for n, d in (("quiet", QUIET), ("verbose", VERBOSE))]
+    @functools.wraps(fn)
+    def wrapper(*args, quiet: bool = False, verbose: bool = False, **kw):
+        out = setup(quiet, verbose)
+        try:
+            return fn(out, *args, **kw)
+        except ValueError as exc:  # the ones that mean bad input (one-line messages)
+            from ..body.geometry import GeometryError
+            from ..config import ConfigError
+            from ..control.navigation import ControllerError, PathError
+            from ..control.network import ModelError
 
-        @functools.wraps(fn)
-        def wrapper(*args, quiet: bool = False, verbose: bool = False, **kw):
-            out = setup(quiet, verbose)
-            try:
-                return fn(out, *args, **kw)
-            except ValueError as exc:  # the ones that mean bad input (one-line messages)
-                from ..body.geometry import GeometryError
-                from ..config import ConfigError
-                from ..control.navigation import ControllerError, PathError
-                from ..control.network import ModelError
+            if isinstance(exc, ConfigError | GeometryError | PathError | ControllerError
+                          | ModelError):
+                fail(exc)
+            raise
 
-                if isinstance(exc, ConfigError | GeometryError | PathError | ControllerError
-                              | ModelError):
-                    fail(exc)
-                raise
+    wrapper.__signature__ = sig.replace(parameters=params)
+    wrapper.__annotations__ = {p.name: p.annotation for p in params}
+    return wrapper
 
-        wrapper.__signature__ = sig.replace(parameters=params)
-        wrapper.__annotations__ = {p.name: p.annotation for p in params}
-        return app.command(name)(wrapper)
 
-    return deco
+def write(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically."""
+    from ..io import write_text_atomic
+
+    return write_text_atomic(path, text)
 
 
 def check_writable(path: Path, directory: bool = False) -> None:

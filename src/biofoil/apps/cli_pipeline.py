@@ -1,0 +1,348 @@
+"""The navigation pipeline's commands: sweep -> train / train-forward -> navigate, tune,
+errormap (registered on the app by apps/cli.py)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from .. import __version__
+from ..defaults import PAPER
+from .cli_output import Out, check_writable, command, fail, write
+
+
+def _sweep_status(status_dir: Path) -> None:
+    from ..studies import sweep as sw
+
+    if not (status_dir / "sweep.json").is_file():
+        fail(f"{status_dir}: not a sweep directory (no sweep.json)")
+    try:
+        typer.echo(json.dumps(sw.status(status_dir)))
+    except (ValueError, KeyError, TypeError) as exc:
+        fail(f"{status_dir / 'sweep.json'}: corrupt sweep file ({exc.__class__.__name__}: {exc})")
+
+
+@command
+def sweep(out: Out,
+          output: Path | None = typer.Option(None, "-o", "--output", help="Sweep directory"),
+          paper: bool = typer.Option(False, "--paper", help="The paper's 343 schedules"),
+          random: int | None = typer.Option(None, "--random", help="N random schedules"),
+          seed: int = typer.Option(0, "--seed", help="Seed of --random"),
+          workers: int | None = typer.Option(None, "--workers",
+                                             help="Local processes (default: all cores; 0 = "
+                                                  "serial in this process)"),
+          scheduler: str | None = typer.Option(None, "--scheduler",
+                                               help="Dask scheduler, tcp://HOST:PORT"),
+          status_dir: Path | None = typer.Option(None, "--status", help="Report a directory"),
+          base: Path | None = typer.Option(None, "--base", help="Free-swimming case file "
+                                           "whose [vehicle]/[body]/[solver] the cases use"),
+          dt: float = typer.Option(PAPER.dt, "--dt", help="Time step [s]"),
+          n_panels: int = typer.Option(PAPER.n_panels, "--n-panels"),
+          t_cmd0: float = typer.Option(PAPER.t_cmd0, "--t-cmd0", help="First command time [s]"),
+          dt2: float = typer.Option(PAPER.dt2, "--dt2", help="Delta_T2 between commands [s]"),
+          dt1: float = typer.Option(PAPER.dt1, "--dt1", help="Delta_T1 look-ahead [s]"),
+          max_deg: float = typer.Option(PAPER.max_te_deg, "--max-deg",
+                                        help="--random: angle range [deg]")):
+    """Training data: simulate deflection schedules, resumable, local pool or Dask."""
+    import os
+    from concurrent.futures.process import BrokenProcessPool
+
+    from ..config import SweepOptions, parse_case
+    from ..studies import sweep as sw
+
+    if status_dir is not None:
+        return _sweep_status(status_dir)
+    o = SweepOptions.check(output=output, paper=paper, random=random, max_deg=max_deg,
+                           workers=workers, dt=dt, dt2=dt2, dt1=dt1, t_cmd0=t_cmd0,
+                           n_panels=n_panels, base=base)
+    spec = sw.SweepSpec(t_cmd0, dt2, dt1, dt, n_panels,
+                        o.base_tables.get("body", {}).get("chord", PAPER.chord), o.base_tables)
+    cases = sw.paper_cases() if paper else sw.random_cases(random, seed, max_deg=max_deg,
+                                                           t_cmd0=o.t_cmd0_range)
+    parse_case(sw.case_dict(spec, cases[0]), f"{base}" if base else "sweep case")  # one case
+    check_writable(output, directory=True)
+    o.check_resumable()
+    pl = sw.plan(cases)
+    out.detail(f"{len(cases)} table rows from {len(pl.canonical)} simulations (mirror "
+               f"symmetry); spec {json.dumps(spec.key())}")
+    if (output / "sweep.json").exists():
+        out.detail(f"resuming {output}: {json.dumps(sw.status(output, cases))}")
+    out.detail("runs on " + (f"Dask at {scheduler}" if scheduler else "this process"
+                             if workers == 0 else f"{workers or os.cpu_count()} local worker "
+                             "processes"))
+    prov = {"command": "biofoil sweep " + ("--paper" if paper else f"--random {random} "
+                                             f"--seed {seed}"), "biofoil_version": __version__}
+    try:
+        res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb,
+                                                   prov), "sweep simulations", every_case=True)
+    except BrokenProcessPool:
+        fail(f"a sweep worker died; finished cases are kept in {output}; re-run the same "
+             "command to resume", 3)
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted; finished cases are kept in {output}; re-run to resume", err=True)
+        raise typer.Exit(130) from None
+    except (ValueError, ImportError) as exc:  # bad scheduler address, Dask not installed
+        fail(exc)
+    from .plotting import sweep_plot
+
+    if res["rows"]:
+        sweep_plot(output)
+    if out.verbose:
+        for cid in pl.canonical:
+            rec = sw.read_case_file(sw.case_path(output, cid))
+            if rec is not None and rec.get("status") != "ok":
+                out.detail(f"failed {cid}: {rec.get('error', '')}")
+        out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
+        out.detail(f"{output / 'cases'}: {len(list((output / 'cases').glob('*.json')))} case "
+                   "files")
+    typer.echo(json.dumps(res) if out.quiet else f"sweep: {json.dumps(res)}; table in "
+               f"{output / 'cases.csv'}, {output / 'cases.nc'}")
+    if res["failed"]:
+        raise typer.Exit(3)
+
+
+@command
+def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation case file (TOML)"),
+             output: Path = typer.Option(..., "-o", "--output", help="Output directory"),
+             model: Path | None = typer.Option(None, "--model",
+                                               help="The controller's model file (paper-nn: "
+                                                    "network, mpc: forward model; default: "
+                                                    "shipped)"),
+             controller: str | None = typer.Option(
+                 None, "--controller", help="paper-nn | los-pid | mpc | module:Class "
+                                            "(default: the case's navigation.controller)"),
+             json_out: bool = typer.Option(False, "--json", help="Print summary.json")):
+    """Navigate the vehicle through the waypoints with a controller (default: the paper's
+    network)."""
+    import warnings
+
+    from ..config import ConfigError, NavCase, load_case
+    from ..control.controllers import ControllerContext, check_name, make_controller
+    from ..control.navigation import Path2D
+    from ..control.navigation import navigate as run_nav
+    from ..io import record_dataset, write_atomic_netcdf
+    from ..sim.simulation import SimulationDiverged
+    from .plotting import navigation_plots
+
+    case = load_case(case_file)
+    if not isinstance(case, NavCase):
+        raise ConfigError(f"{case_file}: waypoints: a navigation case needs [waypoints]")
+    nav = case.navigation
+    if controller is not None:
+        nav.controller = check_name(controller, "--controller")
+    path = Path2D(case.waypoints.points)
+    mpath = model or (Path(nav.model) if nav.model else None)
+    if mpath is not None and not mpath.is_absolute() and model is None:
+        mpath = case_file.parent / mpath
+    ctrl = make_controller(nav.controller,
+                           ControllerContext.from_case(case, str(mpath) if mpath else None),
+                           nav.controller_options, "--controller" if controller is not None
+                           else f"{case_file}: navigation.controller")
+    check_writable(output, directory=True)
+    meta = getattr(getattr(ctrl, "net", None), "meta", None) or getattr(
+        getattr(ctrl, "model", None), "meta", None) or {}
+    out.detail(f"{case_file}: {len(case.waypoints.points)} waypoints, path "
+               f"{path.length / case.body.chord:.2f} c long; controller {nav.controller}, model "
+               f"{mpath or 'shipped'} ({json.dumps(meta.get('hidden'))} hidden, training "
+               f"data sha256 {str(meta.get('training_data_sha256', '?'))[:12]})")
+    out.config(case.model_dump(mode="json"))
+    case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
+    traj = output / "trajectory.nc"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            res = out.progress(lambda cb: run_nav(case, path, ctrl, nav.sampling_s,
+                                                  nav.lookahead_s, nav.max_time_s,
+                                                  (lambda f: cb(int(1000 * f), 1000))
+                                                  if cb else None),
+                               f"navigate {case_file.name} (path fraction)")
+        except SimulationDiverged as exc:  # keep what was computed
+            write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
+                                               "diverged", str(exc)), traj)
+            fail(f"{exc} (partial trajectory written to {traj})", 3)
+    for w in caught:
+        out.warn(w.message)
+    for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
+        out.detail(f"t = {t:7.3f} s: command theta_TE -> {cmd:+7.2f} deg")
+    output.mkdir(parents=True, exist_ok=True)
+    summ = {**res.summary(case.body.chord), "controller": nav.controller,
+            "sampling_s": nav.sampling_s, "lookahead_s": nav.lookahead_s}
+    write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json"), "completed",
+                                       ""), traj)
+    navigation_plots(res, case, output, title=case_file.stem)
+    write(output / "summary.json", json.dumps(summ, indent=1))
+    out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} controller calls")
+    out.wrote(output)
+    if json_out:
+        typer.echo(json.dumps(summ))
+    else:
+        out.info(f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
+                 f"{summ['max_error_c']:.4f} c, completed {summ['completed']}; wrote {output}")
+
+
+@command
+def train(out: Out, table: Path = typer.Argument(..., help="Sweep directory (or its cases.csv)"),
+          output: Path = typer.Option(..., "-o", "--output", help="Model file (JSON)"),
+          seed: int = typer.Option(0, "--seed"),
+          json_out: bool = typer.Option(False, "--json", help="Print the training report")):
+    """Train the paper's controller network on a sweep table (mirror-augmented)."""
+    from ..control.network import train as fit_network
+
+    check_writable(output)
+    out.detail(f"training table {table}, seed {seed}")
+    net, rep = fit_network(table, seed=seed)
+    out.detail(f"{rep['training_rows']} rows (mirror-augmented), sha256 "
+               f"{rep['training_data_sha256'][:12]}")
+    for t in rep["trials"]:
+        out.detail(f"hidden {t['hidden']}: train rms {t['train']['rms_deg']:.3f} deg, "
+                   f"held-out rms {t['held_out']['rms_deg']:.3f} deg, max "
+                   f"{t['held_out']['max_abs_deg']:.3f} deg")
+    out.detail(f"chose {rep['chosen_hidden']} (smallest within 10 % of the best held-out rms); "
+               f"refit on all rows: sse fraction {rep['all_data']['sse_fraction']:.2e}")
+    net.save(output)
+    out.wrote(output)
+    if json_out:
+        typer.echo(json.dumps(rep, indent=1))
+    else:
+        h = rep["chosen_held_out"]
+        out.info(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
+                 f"rms {h['rms_deg']:.3f} deg, max {h['max_abs_deg']:.3f} deg; all data "
+                 f"sse fraction {rep['all_data']['sse_fraction']:.2e}; wrote {output}")
+
+
+@command
+def train_forward(out: Out, sources: list[Path] = typer.Argument(  # noqa: B008 (typer needs it)
+                      ..., help="Sweep directories, or one forward-model table (CSV)"),
+                  output: Path = typer.Option(..., "-o", "--output",
+                                              help="Forward-model file (JSON)"),
+                  table_out: Path | None = typer.Option(
+                      None, "--table", help="Where the table built from sweep directories "
+                                            "goes (default: OUTPUT with .csv)"),
+                  seed: int = typer.Option(0, "--seed"),
+                  json_out: bool = typer.Option(False, "--json", help="Print the report")):
+    """Train the MPC's forward model (displacement and heading change over Delta_T2 for a
+    candidate command) on sweep data."""
+    import math
+
+    from ..control import forward
+    from ..control.network import ModelError
+    from ..studies.training import build_table
+
+    check_writable(output)
+    if len(sources) == 1 and sources[0].is_file():
+        table = sources[0]
+    else:
+        for d in sources:
+            if not (d / "sweep.json").is_file():
+                raise ModelError(f"{d}: not a sweep directory (no sweep.json)")
+        table = table_out or output.with_suffix(".csv")
+        check_writable(table)
+        n = build_table(sources, table)
+        out.detail(f"built {table}: {n} steps from {len(sources)} sweep(s)")
+    model, rep = forward.train(table, seed=seed)
+    for t in rep["trials"]:
+        out.detail(f"hidden {t['hidden']}: held-out mean unexplained variance {t['score']:.2e}")
+    model.save(output)
+    out.wrote(output)
+    if json_out:
+        typer.echo(json.dumps(rep, indent=1))
+    else:
+        h, ch = rep["chosen_held_out"], rep["chained_held_out"]
+        out.info(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
+                 f"rms dy_bar {h['dy_bar']['rms']:.4f}, dtheta "
+                 f"{math.degrees(h['dtheta']['rms']):.3f} deg; 4-step chain position rms "
+                 f"{ch.get('position_rms_c', float('nan')):.4f} c; wrote {output}")
+
+
+@command
+def tune(out: Out, controller: str = typer.Argument(..., help="los-pid | mpc"),
+         output: Path = typer.Option(..., "-o", "--output", help="Gains file (JSON)"),
+         rounds: int = typer.Option(2, "--rounds", help="Rounds of the coordinate search"),
+         workers: int = typer.Option(1, "--workers", help="Paths flown in parallel"),
+         start_file: Path | None = typer.Option(
+             None, "--start", help="Gains file to start from (default: the class defaults)")):
+    """Tune a controller's gains on training paths that exclude the error-map arcs (a
+    coordinate search; writes the gains file that biofoil ships as data/<name>.json)."""
+    from ..config import TuneOptions
+    from ..control.controllers import load_gains
+    from ..studies import tuning
+
+    if controller not in tuning.PARAMS:
+        fail(f"controller: can tune {', '.join(tuning.PARAMS)} (got {controller!r})")
+    TuneOptions.check(rounds=rounds, workers=workers)
+    start = load_gains(controller, defaults_only=True)
+    if start_file is not None:
+        start.update(load_gains(controller, start_file))
+    check_writable(output)
+    out.detail(f"start {start}; training paths {[tp.name for tp in tuning.TRAINING_PATHS]}")
+    doc = tuning.tune(controller, start, output, rounds, workers,
+                      progress=lambda n, g, sc: out.info(f"evaluation {n}: score {sc:.5f} c "
+                                                         f"for {g}"))
+    out.wrote(output)
+    out.info(f"best score {doc['score']:.5f} c with {doc['gains']}; wrote {output}")
+
+
+@command
+def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
+                                                   help="Output directory"),
+             radii: str = typer.Option("2,4,8,16,32", "--radii", help="R/c values"),
+             speeds: str = typer.Option("1.2,1.7,2.2", "--speeds", help="V/c values [1/s]"),
+             length_c: float = typer.Option(20.0, "--length-c", help="Arc length / c"),
+             controllers: str = typer.Option(
+                 "paper-nn", "--controllers",
+                 help="Comma-separated: paper-nn, los-pid, mpc, module:Class"),
+             paper_cases: bool | None = typer.Option(
+                 None, "--paper-cases/--no-paper-cases",
+                 help="Also fly the paper's three sample cases (default: when comparing "
+                      "several controllers)"),
+             model: Path | None = typer.Option(None, "--model", help="paper-nn network file"),
+             forward_model: Path | None = typer.Option(None, "--forward-model",
+                                                       help="mpc forward-model file"),
+             workers: int | None = typer.Option(None, "--workers"),
+             scheduler: str | None = typer.Option(None, "--scheduler"),
+             dt: float = typer.Option(PAPER.dt, "--dt")):
+    """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
+    from ..config import ErrormapOptions
+    from ..control.controllers import ControllerContext, make_controller
+    from ..control.forward import load as load_forward
+    from ..control.network import load
+    from ..studies import errormap as em
+    from .plotting import errormap_plots
+
+    o = ErrormapOptions.check(radii=radii, speeds=speeds, controllers=controllers,
+                              length_c=length_c, dt=dt, workers=workers)
+    rs, vs, ctrls = o.radii, o.speeds, o.controllers
+    for c in ctrls:  # build each once here so that bad names and model files fail now
+        m = model if c == "paper-nn" else forward_model if c == "mpc" else None
+        make_controller(c, ControllerContext(model=str(m) if m else None), key="--controllers")
+    with_cases = len(ctrls) > 1 if paper_cases is None else paper_cases
+    if model is not None:
+        load(model)
+    if forward_model is not None:
+        load_forward(forward_model)
+    check_writable(output, directory=True)
+    runs = [em.ArcRun(r, v, c, length_c=length_c, dt=dt) for c in ctrls for r in rs for v in vs]
+    if with_cases:
+        runs += [em.CaseRun(name, c, dt=dt) for c in ctrls for name in em.PAPER_CASES]
+    where = (f"Dask at {scheduler}" if scheduler else "this process" if workers == 0
+             else "local worker processes")
+    out.detail(f"{len(runs)} runs: controllers {ctrls}, R/c {rs}, V/c {vs}, length "
+               f"{length_c:g} c, dt {dt:g} s, paper cases {with_cases}; model "
+               f"{model or 'shipped'}, forward model {forward_model or 'shipped'}; on {where}")
+    rows = out.progress(lambda cb: em.run_errormap(runs, output, workers, scheduler,
+                                                   str(model) if model else None, cb,
+                                                   str(forward_model) if forward_model
+                                                   else None), "errormap runs", every_case=True)
+    errormap_plots([r for r in rows if "case" not in r], output)
+    if len(ctrls) > 1:
+        em.write_comparison(rows, output)
+    for r in rows:
+        where = (r["case"] if "case" in r else f"R/c={r['radius_c']:g} V/c={r['speed_c']:g}")
+        out.info(f"{r['controller']} {where}: rms {r['rms_error_c']:.4f} c, max "
+                 f"{r['max_error_c']:.4f} c, completed {r['completed']}")
+        if r.get("status") != "ok":
+            out.detail(f"{r['controller']} {where}: {r.get('status')}: {r.get('error', '')}")
+    out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
+    out.info(f"wrote {output / ('comparison.md' if len(ctrls) > 1 else 'errormap.csv')}")
