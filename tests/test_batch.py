@@ -122,7 +122,8 @@ def test_error_stops_the_batch_and_its_workers(tmp_path):
     with pytest.raises(RuntimeError, match="forced failure"):
         batch.run_batch(boom, [batch.Job((x,), tmp_path / f"{x}.json") for x in range(6)],
                         workers=2)
-    assert not mp.active_children()  # no worker outlives the batch
+    # no worker outlives the batch (asked of the OS: see batch.pid_alive)
+    assert not [c for c in mp.active_children() if batch.pid_alive(c.pid)]
     assert not (tmp_path / "2.json").exists()
     # a worker stopped mid-write may leave a temporary: the next run removes it
     batch.run_batch(square, [batch.Job((x,), tmp_path / f"{x}.json") for x in range(6)],

@@ -10,15 +10,16 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "biofoil"
 
 # Layer of each top-level module or subpackage; a module may import only from its own layer
-# or below (lower number). The base (defaults, config, io) is below everything.
-LAYER = {"defaults": 0, "config": 1, "io": 1, "body": 2, "flow": 3, "sim": 4, "control": 5,
+# or below (lower number). The base (defaults, config, options, io) is below everything.
+LAYER = {"defaults": 0, "config": 1, "options": 1, "io": 1,
+         "body": 2, "flow": 3, "sim": 4, "control": 5,
          "studies": 6, "apps": 7, "envs": 8, "__init__": 8, "__main__": 9}
 CORE = {"body", "flow"}          # numpy / scipy / numba only
 NUMERIC = {"numpy", "scipy", "numba"}
 EDGE_ONLY = {"matplotlib", "sklearn", "dask", "distributed", "typer", "rich", "xarray",
              "gymnasium", "h5netcdf", "h5py", "pydantic"}
 EDGE_OK = {  # layer -> third-party packages it may import (lazily where heavy)
-    "sim": {"pydantic"}, "config": {"pydantic"}, "io": {"xarray", "h5netcdf", "h5py"},
+    "config": {"pydantic"}, "options": {"pydantic"}, "io": {"xarray", "h5netcdf", "h5py"},
     "control": {"sklearn", "pydantic"}, "studies": {"dask", "distributed", "matplotlib",
                                                     "pydantic", "xarray"},
 }

@@ -65,9 +65,9 @@ def wrap_angle(a):
     return (a + math.pi) % TWO_PI - math.pi
 
 
-def check_n_panels(n: int, what: str = "n_panels") -> int:
+def check_n_panels(n: int, what: str = "n_panels", error: type[Exception] = ValueError) -> int:
     """``n`` if it is an even integer >= 8 (panel discretisations are symmetric about the
-    chord, node 0 at the trailing edge); a ValueError naming ``what`` otherwise."""
+    chord, node 0 at the trailing edge); ``error`` (a ValueError) naming ``what`` otherwise."""
     if isinstance(n, bool) or int(n) != n or n < 8 or n % 2:
-        raise ValueError(f"{what} must be an even number >= 8, got {n}")
+        raise error(f"{what} must be an even number >= 8, got {n}")
     return int(n)

@@ -49,7 +49,7 @@ def test_sign_conventions_positive_incidence():
         t = 0.02 * k
         r = flow.solve(t, Pose(-t, 0.0, -np.radians(5.0), -1.0, 0.0, 0.0))
         if k < 5:
-            flow.advance()
+            flow.advance(r)
     assert r.fy > 0
     assert r.sol.gamma_bound < 0
     assert r.sol.wake_panel_circulation > 0

@@ -143,7 +143,7 @@ def _kirchhoff_energy_drift(dt, t_end=1.0):
         hist = (hist + [st.body_velocity()])[-3:]
         st = COUPLINGS["added-mass"](st, body, np.array([r.fx, r.fy]), r.moment, dt,
                                      ma_body=Ma, dU=backward_difference(hist, dt))
-        flow.advance()
+        flow.advance(r)
         R = np.array([[np.cos(st.theta), -np.sin(st.theta)],
                       [np.sin(st.theta), np.cos(st.theta)]])
         p = R @ ((np.diag([m, m, body.inertia]) + Ma) @ st.body_velocity())[:2]

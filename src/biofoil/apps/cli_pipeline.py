@@ -49,7 +49,8 @@ def sweep(out: Out,
     import os
     from concurrent.futures.process import BrokenProcessPool
 
-    from ..config import SweepOptions, parse_case
+    from ..config import parse_case
+    from ..options import SweepOptions
     from ..studies import sweep as sw
 
     if status_dir is not None:
@@ -265,8 +266,8 @@ def tune(out: Out, controller: str = typer.Argument(..., help="los-pid | mpc"),
              None, "--start", help="Gains file to start from (default: the class defaults)")):
     """Tune a controller's gains on training paths that exclude the error-map arcs (a
     coordinate search; writes the gains file that biofoil ships as data/<name>.json)."""
-    from ..config import TuneOptions
     from ..control.controllers import load_gains
+    from ..options import TuneOptions
     from ..studies import tuning
 
     if controller not in tuning.PARAMS:
@@ -304,10 +305,10 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
              scheduler: str | None = typer.Option(None, "--scheduler"),
              dt: float = typer.Option(PAPER.dt, "--dt")):
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
-    from ..config import ErrormapOptions
     from ..control.controllers import ControllerContext, make_controller
     from ..control.forward import load as load_forward
     from ..control.network import load
+    from ..options import ErrormapOptions
     from ..studies import errormap as em
     from .plotting import errormap_plots
 

@@ -65,6 +65,7 @@ from gymnasium import spaces
 
 from ..config import ConfigError, FreeCase, NavCase, parse_case
 from ..control.navigation import Path2D, PathError, arc_points
+from ..defaults import wrap_angle
 
 ENV_ID = "biofoil/Waypoint-v0"
 PATH_FAMILIES = ("arc", "waypoints")
@@ -89,10 +90,6 @@ def _range(name: str, v, positive: bool = True) -> tuple[float, float]:
         raise ConfigError(f"WaypointEnv: {name}: expected {'0 < ' if positive else ''}low <= "
                           f"high, finite, got {v!r}")
     return lo, hi
-
-
-def _wrap(a: float) -> float:
-    return float((a + np.pi) % (2.0 * np.pi) - np.pi)
 
 
 def random_path(rng: np.random.Generator, chord: float, family: str,
@@ -362,7 +359,7 @@ class WaypointEnv(gym.Env):
         self._e = self.cross_track()
         self._target = tgt = p.point(min(p.length, self._s_hint + V * self.lookahead_s))
         T = p.tangent(self._s_hint)
-        herr = -_wrap(math.atan2(T[1], T[0]) - math.atan2(fwd[1], fwd[0]))
+        herr = -wrap_angle(math.atan2(T[1], T[0]) - math.atan2(fwd[1], fwd[0]))
         o = np.array([self._e / c, (tgt - X) @ fwd / c, (tgt - X) @ ey / c, V / c,
                       herr / math.pi, sw.theta_te() / self.max_te, self._rate / self.max_rate,
                       -st.omega / math.pi])

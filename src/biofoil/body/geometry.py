@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import check_n_panels
+
 
 class GeometryError(ValueError):
     """A contour that cannot be panelled (malformed file, degenerate or self-intersecting)."""
@@ -46,8 +48,7 @@ def naca4(code: str, n_panels: int, chord: float = 1.0) -> np.ndarray:
     """
     if not re.fullmatch(r"\d{4}", code):
         raise GeometryError(f"NACA code must be four digits, got {code!r}")
-    if n_panels < 8 or n_panels % 2:
-        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    check_n_panels(n_panels, error=GeometryError)
     m = int(code[0]) / 100.0
     p = int(code[1]) / 10.0
     t = int(code[2:]) / 100.0
@@ -81,8 +82,7 @@ def cylinder(n_panels: int, diameter: float = 1.0) -> np.ndarray:
     The body frame puts the 'leading edge' (front stagnation point for motion toward -x) at
     x = 0 and the rear point, node 0, at x = diameter, so the centre is at (diameter / 2, 0).
     """
-    if n_panels < 8 or n_panels % 2:
-        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    check_n_panels(n_panels, error=GeometryError)
     r = 0.5 * diameter
     ang = -np.linspace(0.0, 2.0 * np.pi, n_panels + 1)  # clockwise from the rear point
     pts = np.column_stack([r + r * np.cos(ang), r * np.sin(ang)])
@@ -93,8 +93,7 @@ def cylinder(n_panels: int, diameter: float = 1.0) -> np.ndarray:
 def ellipse(n_panels: int, a: float, b: float) -> np.ndarray:
     """Ellipse with semi-axes ``a`` (along x) and ``b``, nodes at uniform parametric angle,
     ``n_panels + 1`` nodes, clockwise from the rear point; centre at (a, 0)."""
-    if n_panels < 8 or n_panels % 2:
-        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    check_n_panels(n_panels, error=GeometryError)
     ang = -np.linspace(0.0, 2.0 * np.pi, n_panels + 1)
     pts = np.column_stack([a + a * np.cos(ang), b * np.sin(ang)])
     pts[-1] = pts[0]
@@ -221,8 +220,7 @@ def resample_contour(nodes: np.ndarray, n_panels: int) -> np.ndarray:
     """
     from scipy.interpolate import CubicSpline  # scipy is allowed in the core
 
-    if n_panels < 8 or n_panels % 2:
-        raise GeometryError(f"n_panels must be an even number >= 8, got {n_panels}")
+    check_n_panels(n_panels, error=GeometryError)
     p = np.asarray(nodes, dtype=float)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     spx = CubicSpline(s, p[:, 0], bc_type="periodic")

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.interpolate import CubicSpline
 
+from ..defaults import check_n_panels
 from .geometry import GeometryError, naca4_thickness
 
 
@@ -51,8 +52,7 @@ class VertebraBody:
     backend: str = "numba"      # "numba": the compiled skin; "numpy": its NumPy reference
 
     def __post_init__(self):
-        if self.n_panels < 8 or self.n_panels % 2:
-            raise GeometryError(f"n_panels must be an even number >= 8, got {self.n_panels}")
+        check_n_panels(self.n_panels, error=GeometryError)
         if not 0.0 <= self.x1_c < self.x2_c <= 1.0:
             raise GeometryError(f"need 0 <= x1_c < x2_c <= 1, got {self.x1_c}, {self.x2_c}")
         if self.n_vertebrae < 2:

@@ -9,14 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import ConfigError
-from ..defaults import PAPER
+from ..defaults import PAPER, wrap_angle
 from .protocol import ControllerContext, check_options, merged_gains
-
-
-def _wrap(a: float) -> float:
-    """Angle wrapped to (-pi, pi]."""
-    return float(math.remainder(a, 2.0 * math.pi))
-
 
 
 # --------------------------------------------------------------------------------------------
@@ -80,7 +74,7 @@ class LosPid:
         e, chi_p = obs["cross_track"], obs["path_angle"]
         Delta = self.delta_c * c
         chi = obs["course"]
-        chi_err = _wrap(chi_p + math.atan(-e / Delta) - chi)
+        chi_err = wrap_angle(chi_p + math.atan(-e / Delta) - chi)
         path = obs.get("path")
         if path is not None:
             kappa = float(path.signed_curvature(min(path.length, obs["s"]

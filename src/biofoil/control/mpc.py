@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..config import ConfigError
-from ..defaults import PAPER
+from ..defaults import PAPER, wrap_angle
 from .protocol import ControllerContext, check_options, merged_gains
 
 
@@ -108,7 +108,7 @@ class Mpc:
         e = e.reshape(pts.shape[:2])
         last = pts[:, -1] - (pts[:, -2] if self.horizon > 1 else obs["x"])
         chi = np.arctan2(last[:, 1], last[:, 0])     # predicted course over the last step
-        dpsi = np.remainder(chi - ang.reshape(pts.shape[:2])[:, -1] + np.pi, 2 * np.pi) - np.pi
+        dpsi = wrap_angle(chi - ang.reshape(pts.shape[:2])[:, -1])
         # (u_1 - theta_TE)^2 + (u_2 - u_1)^2: u_1 the first command, u_2 the one held after
         # the first sampling interval (the last; equal to u_1 when that interval spans the
         # whole horizon)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..defaults import PAPER
+from ..defaults import PAPER, wrap_angle
 from .paper import PaperController  # noqa: F401 (apps/demo.py imports it from here)
 
 DT2 = PAPER.dt2  # Delta_T2 of the training data [s]
@@ -259,7 +259,7 @@ def observation(sw, path: Path2D, s_now: float, lookahead_s: float, theta_prev: 
       tail, y_b 90 deg counter-clockwise from it), so forward motion has ``u_body`` < 0;
       ``omega`` [rad/s]: yaw rate, counter-clockwise positive.
     * ``theta`` [rad]: pitch (the nose points along (-cos theta, -sin theta)); ``theta_prev``;
-      ``heading`` = theta + pi wrapped to (-pi, pi] [rad]: the nose direction; ``course``
+      ``heading`` = theta + pi wrapped to [-pi, pi) [rad]: the nose direction; ``course``
       [rad]: the direction of the velocity.
     * ``theta_te``, ``theta_te_prev`` [rad]: trailing-edge angle now and Delta_T2 earlier
       (positive turns the tail toward +y_b, which turns the vehicle clockwise).
@@ -292,7 +292,7 @@ def observation(sw, path: Path2D, s_now: float, lookahead_s: float, theta_prev: 
             "x": X, "u": float(st.u), "v": float(st.v), "speed": V,
             "u_body": float(cth * st.u + sth * st.v), "v_body": float(-sth * st.u + cth * st.v),
             "omega": float(st.omega), "theta": float(st.theta), "theta_prev": float(theta_prev),
-            "heading": float(np.angle(np.exp(1j * (st.theta + np.pi)))),
+            "heading": float(wrap_angle(st.theta + np.pi)),
             "course": float(np.arctan2(st.v, st.u)),
             "theta_te": float(sw.theta_te()), "theta_te_prev": float(theta_te_prev),
             "target": target, "dy": float((target - X) @ ey),

@@ -30,6 +30,7 @@ import numpy as np
 from scipy.linalg import lu_solve
 
 from ..body.geometry import Panels
+from ..defaults import wrap_angle
 from . import wakepanel
 from .bodymatrix import (
     GL_W,
@@ -114,7 +115,7 @@ def _solve_A(mats: BodyMatrices, b: np.ndarray) -> np.ndarray:
 
 def unwrap_angles(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     """Continue ``previous`` angles by the wrapped increments to ``raw`` (same length)."""
-    return previous + np.remainder(raw - previous + np.pi, TWO_PI) - np.pi
+    return previous + wrap_angle(raw - previous)
 
 
 NO_KUTTA_ROOT = "unsteady Kutta condition has no real root (discriminant < 0)"
@@ -243,7 +244,7 @@ def solve_instant(
             clamped = th_new != th_raw
             # residual of the fixed point (Delta / Delta_ref, theta)
             r = np.array([(d_new - delta) / dref,
-                          np.remainder(th_new - theta_w + np.pi, TWO_PI) - np.pi])
+                          wrap_angle(th_new - theta_w)])
             res_w = float(np.abs(r).max())
             if not np.isfinite(res_w):
                 raise SolverError("wake-panel iteration produced non-finite values")
@@ -379,11 +380,11 @@ def _clamp_to_exterior(theta: float, bisector: float, half_sector: float,
     """``theta`` limited to within ``half_sector`` of the trailing-edge ``bisector``. An angle
     inside the body's wedge goes to the sector edge on the side of ``side`` (the current
     angle, for continuity), else to the nearer edge."""
-    d = np.remainder(theta - bisector + np.pi, TWO_PI) - np.pi
+    d = wrap_angle(theta - bisector)
     if abs(d) <= half_sector:
         return theta
     if side is not None:
-        ds = np.remainder(side - bisector + np.pi, TWO_PI) - np.pi
+        ds = wrap_angle(side - bisector)
         d = ds if ds != 0.0 else d
     return bisector + float(np.copysign(half_sector, d))
 

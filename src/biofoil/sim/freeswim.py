@@ -128,7 +128,7 @@ class Swimmer:
         new = self.coupling(state, self.rigid, force, moment, dt,
                             ma_body=self.added_mass_body(), dU=dU)
         # shed the wake panel's vortex and convect the wake
-        flow.advance()
+        flow.advance(r)
         self.k, self.state = k, new
         return StepOutput(k, t, r, wake, new, {"theta_te": th_te,
                                                "loads": (force[0], force[1], moment)})

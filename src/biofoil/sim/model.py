@@ -102,7 +102,6 @@ class UnsteadyFlow:
         # BIOFOIL_BACKEND (default numba)
         self.backend = resolve_backend(backend)
         self.state = FlowState()
-        self._last: StepResult | None = None
         self.shape_version = 0
         self.set_shape(contour)
 
@@ -151,20 +150,39 @@ class UnsteadyFlow:
             v_te = v_te + sv[0]
         return BodyInstant(pan, v_cp, v_te, R)
 
-    # -- phase 2 --------------------------------------------------------------------------
+    # -- phases 2-4 ----------------------------------------------------------------------
     def solve(self, t: float, pose: Pose, shape_velocity: np.ndarray | None = None) -> StepResult:
-        """On return: the N + 3 unknowns satisfy no penetration, Kelvin and the unsteady Kutta
-        condition; Cp by Eq. 5 and the loads per unit span are computed."""
-        st = self.state
+        """The instant at ``t``: place -> keep the wake out of the body -> solve the N + 3
+        unknowns -> Eq. 5 pressures and loads (each a method below). Changes the flow state
+        only by moving vortices out of the body and adding this instant's potential to the
+        history; :meth:`advance` takes the result on."""
         body = self.place(pose, shape_velocity)
+        self.keep_wake_outside(body)
+        sol = self.solve_unknowns(body, pose)
+        return self.loads(t, pose, body, sol)
+
+    def keep_wake_outside(self, body: BodyInstant) -> None:
+        """On return no free vortex lies inside the placed body (wake.keep_out_of_body)."""
+        st = self.state
         st.wake, moved = keep_out_of_body(st.wake, body.panels, self.core)
         st.vortices_moved += moved
+
+    def solve_unknowns(self, body: BodyInstant, pose: Pose) -> Instant:
+        """On return: the N + 3 unknowns satisfy no penetration (Eq. 1), Kelvin, the unsteady
+        Kutta condition (Eq. 2b) and the wake-panel conditions (Eqs. 3-4): the paper's double
+        iteration, started from the last wake panel."""
+        st = self.state
         guess = None
         if st.guess_body is not None:
             guess = (st.guess_body[0], st.guess_body[1] + pose.theta)
-        sol = solve_instant(body, self.mats, st.wake.pos, st.wake.gamma, st.wake.beta,
-                            st.gamma_bound, self.dt, self.core, guess, self.lifting,
-                            self.tol, self.max_iter, self.wake_fallback, self.backend)
+        return solve_instant(body, self.mats, st.wake.pos, st.wake.gamma, st.wake.beta,
+                             st.gamma_bound, self.dt, self.core, guess, self.lifting,
+                             self.tol, self.max_iter, self.wake_fallback, self.backend)
+
+    def loads(self, t: float, pose: Pose, body: BodyInstant, sol: Instant) -> StepResult:
+        """On return: Cp by Eq. 5 (dphi/dt by second-order backward differences of the surface
+        potential) and the pressure loads per unit span about the reference point."""
+        st = self.state
         st.phi_hist = (st.phi_hist + [sol.phi])[-3:]
         pan = body.panels
         dpdt = dphi_dt(st.phi_hist, self.dt)
@@ -176,19 +194,14 @@ class UnsteadyFlow:
             cp, fx, fy, m = pressure_and_loads(sol.q, body.v_cp, dpdt, self.u_ref, pan.normal,
                                                pan.length, pan.mid, pose.x, pose.y)
         qref = 0.5 * self.rho * self.u_ref**2
-        res = StepResult(t, pose, pan, body.v_cp, sol, cp, qref * fx, qref * fy, qref * m,
-                         st.wake.circulation + sol.wake_panel_circulation)
-        self._last = res
-        return res
+        return StepResult(t, pose, pan, body.v_cp, sol, cp, qref * fx, qref * fy, qref * m,
+                          st.wake.circulation + sol.wake_panel_circulation)
 
-    # -- phase 3 --------------------------------------------------------------------------
-    def advance(self) -> None:
-        """On return: the wake panel of the last solve is a free vortex, every free vortex has
-        moved with the local velocity, and Gamma_{k-1} is the last bound circulation; bound
-        plus wake circulation is unchanged."""
-        res = self._last
-        if res is None:
-            raise RuntimeError("advance() before solve()")
+    # -- phase 6 --------------------------------------------------------------------------
+    def advance(self, res: StepResult) -> None:
+        """Shed and convect after the instant ``res`` (the last :meth:`solve`). On return: its
+        wake panel is a free vortex, every free vortex has moved with the local velocity, and
+        Gamma_{k-1} is its bound circulation; bound plus wake circulation is unchanged."""
         st = self.state
         st.wake = shed_and_convect(res.panels, res.sol, st.wake, self.core, self.dt,
                                    self.backend)
@@ -201,4 +214,3 @@ class UnsteadyFlow:
         st.gamma_bound = res.sol.gamma_bound
         if self.lifting:
             st.guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)
-        self._last = None

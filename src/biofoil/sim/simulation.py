@@ -80,7 +80,7 @@ class PrescribedBody:
         pose = self.motion.pose(t)
         r = self.flow.solve(t, pose)           # place, solve the N + 3 unknowns, Eq. 5 loads
         wake = self.flow.wake
-        self.flow.advance()                    # shed and convect
+        self.flow.advance(r)                   # shed and convect
         self.k = k
         return StepOutput(k, t, r, wake, pose, {})
 

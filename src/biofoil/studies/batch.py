@@ -149,20 +149,45 @@ def process_pool(workers: int):
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                               initializer=init_worker)
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                             initializer=init_worker)
+    # the children that were there before: stop_pool leaves them alone
+    ex.biofoil_preexisting = {c.pid for c in mp.active_children()}
+    return ex
 
 
 def stop_pool(ex) -> None:
     """Cancel a pool's queued jobs and terminate its workers now (on an error or an
-    interrupt: the workers ignore Ctrl-C and would otherwise finish every queued job)."""
-    procs = list((getattr(ex, "_processes", None) or {}).values())
+    interrupt: the workers ignore Ctrl-C and would otherwise finish every queued job).
+    Every child process started since the pool was made is stopped: the executor may still
+    be spawning a worker when the batch fails, and its own table can miss it."""
+    import multiprocessing as mp
+
     ex.shutdown(wait=False, cancel_futures=True)
+    old = getattr(ex, "biofoil_preexisting", set())
+    procs = [c for c in mp.active_children() if c.pid not in old]
     for p in procs:
-        if p.is_alive():
-            p.terminate()
+        p.terminate()
     for p in procs:
         p.join(5)
+        if p.is_alive() and pid_alive(p.pid):
+            p.kill()
+            p.join(5)
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` still exists. (A pool worker the executor's own thread has
+    already reaped stays "alive" to its multiprocessing.Process object, whose waitpid then
+    fails: ask the OS instead.)"""
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 # --------------------------------------------------------------------------------------------

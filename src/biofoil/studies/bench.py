@@ -100,8 +100,7 @@ def step_time(ms, repeats, reference_max_m):
             flow = flows[backend]
             flow.state.wake = wake
             flow.state.phi_hist = []
-            flow.solve(PAPER.dt, pose)
-            flow.advance()
+            flow.advance(flow.solve(PAPER.dt, pose))
 
         one()
         t_nb = _timeit(one, repeats, 5)
@@ -148,8 +147,7 @@ def deforming_step(repeats):
         flow.set_shape(vb.contour(th))
         flow.state.wake = _synthetic_wake(0)
         flow.state.phi_hist = []
-        flow.solve(PAPER.dt, pose, vb.contour_rate(th, 1.0))
-        flow.advance()
+        flow.advance(flow.solve(PAPER.dt, pose, vb.contour_rate(th, 1.0)))
 
     one()
     t_nb = _timeit(one, repeats, 5)
