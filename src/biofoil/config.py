@@ -14,6 +14,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .defaults import PAPER
+
 
 class ConfigError(ValueError):
     """Bad user input: the message is one line naming the offending key, file or value."""
@@ -51,7 +53,7 @@ NonNegFloat = Annotated[float, Field(ge=0)]
 
 
 class _Panelled(_Strict):
-    n_panels: Annotated[int, Field(ge=8)] = 40
+    n_panels: Annotated[int, Field(ge=8)] = PAPER.n_panels
 
     @field_validator("n_panels")
     @classmethod
@@ -131,8 +133,8 @@ Motion = Annotated[Surge | Plunge | Pitch | Impulsive, Field(discriminator="kind
 class Solver(_Strict):
     dt: PosFloat = 0.01
     t_end: PosFloat = 1.0
-    core_c: Annotated[float, Field(gt=0, le=1)] = 0.02   # Krasny blob radius / chord
-    rho: PosFloat = 1000.0                                # water [kg/m^3]
+    core_c: Annotated[float, Field(gt=0, le=1)] = PAPER.core_c   # Krasny blob radius / c
+    rho: PosFloat = PAPER.rho                             # water [kg/m^3]
     u_ref: PosFloat | None = None                         # default: the motion's speed
     tol: Annotated[float, Field(gt=0, lt=1e-2)] = 1e-10
     max_iter: Annotated[int, Field(ge=1, le=10000)] = 200
@@ -176,7 +178,7 @@ class Case(_Strict):
 # --------------------------------------------------------------------------------------------
 class VehicleBody(_Panelled):
     shape: str = "naca0012"           # symmetric NACA 4-digit thickness: "naca00XX"
-    chord: PosFloat = 0.612
+    chord: PosFloat = PAPER.chord
     lifting: bool = True
 
     @field_validator("shape")
@@ -193,15 +195,15 @@ class VehicleBody(_Panelled):
 
 
 class Vehicle(_Strict):
-    mass: PosFloat = 10.0                                 # [kg]
-    cg_c: Annotated[float, Field(ge=0, le=1)] = 0.12      # centre of mass, x / c on the chord
-    inertia: PosFloat = 0.5                               # about the centre of mass [kg m^2]
+    mass: PosFloat = PAPER.mass                           # [kg]
+    cg_c: Annotated[float, Field(ge=0, le=1)] = PAPER.cg_c  # centre of mass, x / c
+    inertia: PosFloat = PAPER.inertia                     # about the centre of mass [kg m^2]
     span: PosFloat | None = None                          # default: neutrally buoyant
-    x1_c: Annotated[float, Field(ge=0, lt=1)] = 0.4       # camber ramp start
-    x2_c: Annotated[float, Field(gt=0, le=1)] = 0.8       # camber ramp end
-    n_vertebrae: Annotated[int, Field(ge=2, le=1000)] = 20
-    max_te_deg: Annotated[float, Field(gt=0, le=60)] = 30.0
-    max_te_rate_deg_s: PosFloat = 240.0
+    x1_c: Annotated[float, Field(ge=0, lt=1)] = PAPER.x1_c  # camber ramp start
+    x2_c: Annotated[float, Field(gt=0, le=1)] = PAPER.x2_c  # camber ramp end
+    n_vertebrae: Annotated[int, Field(ge=2, le=1000)] = PAPER.n_vertebrae
+    max_te_deg: Annotated[float, Field(gt=0, le=60)] = PAPER.max_te_deg
+    max_te_rate_deg_s: PosFloat = PAPER.max_te_rate_deg_s
     coupling: Literal["added-mass", "explicit"] = "added-mass"
 
     @model_validator(mode="after")
@@ -212,7 +214,7 @@ class Vehicle(_Strict):
 
 
 class Initial(_Strict):
-    speed: NonNegFloat = 1.0                              # [m/s]
+    speed: NonNegFloat = PAPER.initial_speed              # [m/s]
     heading_deg: float = 180.0                            # 180: toward -x
     x: float = 0.0                                        # centre of mass [m]
     y: float = 0.0
@@ -232,7 +234,7 @@ class TESchedule(_Strict):
 
 
 class FreeSolver(Solver):
-    dt: PosFloat = 0.0025
+    dt: PosFloat = PAPER.dt
     t_end: PosFloat = 1.75
     max_speed_factor: Annotated[float, Field(gt=1)] = 10.0  # divergence: speed > factor x initial
     wake_fallback: Literal["fail", "kinematic"] = "kinematic"  # violent tail reversals
@@ -301,8 +303,8 @@ class Waypoints(_Strict):
 
 
 class Navigation(_Strict):
-    sampling_s: PosFloat = 0.25       # Delta_T between network calls
-    lookahead_s: PosFloat = 1.0       # Delta_T of the look-ahead (the training Delta_T1)
+    sampling_s: PosFloat = PAPER.sampling_s    # Delta_T between network calls
+    lookahead_s: PosFloat = PAPER.lookahead_s  # the look-ahead Delta_T (training Delta_T1)
     controller: str = "paper-nn"      # "paper-nn" | "los-pid" | "mpc" | "module:Class"
     controller_options: dict[str, float] = Field(default_factory=dict)  # e.g. {kp = 1.2}
     max_time_s: PosFloat = 60.0

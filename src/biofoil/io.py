@@ -187,7 +187,7 @@ def summary(rec, status: str = "completed", message: str = "") -> dict:
     c = rec.coefficients()
     n = len(a["time"])
     out = {"status": status, "message": message, "steps_recorded": n,
-           "biofoil_version": __version__, "git_hash": git_hash()}
+           "biofoil_version": __version__, "git_hash": git_hash(), "backend": rec.backend}
     if n:
         out.update({
             "t_end": float(a["time"][-1]), "x_end": float(a["x"][-1]),

@@ -104,7 +104,9 @@ def validate(out: Out, names: list[str] | None = typer.Argument(  # noqa: UP007 
             typer.echo(f"  ran {name}", err=True)
 
     results = run_validation(list(names) if names else None, quick=quick, progress=prog)
-    report = {"biofoil_version": __version__, "quick": quick,
+    from ..flow.singularities import resolve_backend
+
+    report = {"biofoil_version": __version__, "backend": resolve_backend(), "quick": quick,
               "passed": all(r.passed for r in results),
               "cases": [r.to_dict() for r in results]}
     if plots is not None:

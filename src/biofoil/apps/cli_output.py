@@ -106,6 +106,12 @@ def setup(quiet: bool, verbose: bool) -> Out:
 
     if quiet and verbose:
         fail("--quiet and --verbose cannot be used together")
+    from ..flow.singularities import BackendError, resolve_backend
+
+    try:
+        resolve_backend()  # a bad BIOFOIL_BACKEND stops every command before any work
+    except BackendError as exc:
+        fail(exc)
     if quiet:
         warnings.simplefilter("ignore")
     elif verbose:

@@ -12,9 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import PAPER
+
 ANIMATION_FRAMES = 80
 SNAPSHOT_EVERY_S = 0.4   # body and wake snapshots [s]
-SAMPLING_S = 0.25        # controller sampling period [s]
+SAMPLING_S = PAPER.sampling_s  # controller sampling period [s]
 SQUARE = [[0.0, 0.0], [-4.896, 0.0], [-4.896, 4.896], [0.0, 4.896], [0.0, 0.0]]
 
 

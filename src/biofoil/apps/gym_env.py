@@ -65,7 +65,7 @@ from gymnasium import spaces
 
 from ..config import ConfigError, FreeCase, NavCase, parse_case
 from ..control.navigation import Path2D, PathError, arc_points
-from ..defaults import wrap_angle
+from ..defaults import PAPER, wrap_angle
 
 ENV_ID = "biofoil/Waypoint-v0"
 PATH_FAMILIES = ("arc", "waypoints")
@@ -181,8 +181,9 @@ class WaypointEnv(gym.Env):
         except PathError as exc:
             raise ConfigError(f"WaypointEnv: path: {exc}") from None
         ci = control_interval_s if control_interval_s is not None else (
-            nav.sampling_s if nav else 0.25)
-        la = lookahead_s if lookahead_s is not None else (nav.lookahead_s if nav else 1.0)
+            nav.sampling_s if nav else PAPER.sampling_s)
+        la = lookahead_s if lookahead_s is not None else (nav.lookahead_s if nav else
+                                                          PAPER.lookahead_s)
         for name, v in (("control_interval_s", ci), ("lookahead_s", la)):
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"WaypointEnv: {name}: expected a positive number, got {v!r}")

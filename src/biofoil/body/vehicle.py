@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.interpolate import CubicSpline
 
-from ..defaults import check_n_panels
+from ..defaults import PAPER, check_n_panels
 from .geometry import GeometryError, naca4_thickness
 
 
@@ -43,12 +43,12 @@ class VertebraBody:
     camber ramp as fractions of the chord; n_vertebrae rigid vertebrae.
     """
 
-    chord: float = 0.612
-    thickness: float = 0.12
-    n_panels: int = 40
-    x1_c: float = 0.4
-    x2_c: float = 0.8
-    n_vertebrae: int = 20
+    chord: float = PAPER.chord
+    thickness: float = PAPER.thickness
+    n_panels: int = PAPER.n_panels
+    x1_c: float = PAPER.x1_c
+    x2_c: float = PAPER.x2_c
+    n_vertebrae: int = PAPER.n_vertebrae
     backend: str = "numba"      # "numba": the compiled skin; "numpy": its NumPy reference
 
     def __post_init__(self):

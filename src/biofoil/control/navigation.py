@@ -153,7 +153,8 @@ class NavResult:
                 "mean_speed": float(np.mean(np.hypot(a["u"], a["v"]))),
                 "duration_s": float(a["time"][-1]), "completed": bool(self.completed),
                 "n_commands": len(self.commands_deg),
-                "wake_fallback_steps": int(a["wake_fallback"].sum())}
+                "wake_fallback_steps": int(a["wake_fallback"].sum()),
+                "backend": self.record.backend}
 
 
 def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: float,

@@ -39,13 +39,18 @@ _JIT = dict(cache=True, fastmath=True, error_model="numpy")
 BACKENDS = ("numba", "numpy")
 
 
+class BackendError(ValueError):
+    """An unknown backend name (one line naming it)."""
+
+
 def resolve_backend(backend: str | None = None) -> str:
     """The backend to run: ``backend`` if given, else the environment variable
     ``BIOFOIL_BACKEND`` (``numba`` | ``numpy``), else ``numba`` (the compiled kernels)."""
+    src = "backend" if backend is not None else "BIOFOIL_BACKEND"
     name = backend if backend is not None else os.environ.get("BIOFOIL_BACKEND", "numba")
-    name = name.strip().lower() or "numba"
+    name = str(name).strip().lower() or "numba"
     if name not in BACKENDS:
-        raise ValueError(f"BIOFOIL_BACKEND / backend: {name!r} is not one of {BACKENDS}")
+        raise BackendError(f"{src}: {name!r} is not one of {', '.join(BACKENDS)}")
     return name
 
 

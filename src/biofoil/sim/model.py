@@ -20,6 +20,7 @@ import numpy as np
 
 from ..body.geometry import Panels
 from ..body.kinematics import Pose
+from ..defaults import PAPER
 from ..flow import wakepanel
 from ..flow.loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
 from ..flow.panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
@@ -84,7 +85,7 @@ class UnsteadyFlow:
     """
 
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
-                 lifting: bool = True, u_ref: float = 1.0, rho: float = 1000.0,
+                 lifting: bool = True, u_ref: float = 1.0, rho: float = PAPER.rho,
                  tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False,
                  amalgamation: tuple[float, float] | None = None, backend: str | None = None):
         self.ref_point = np.asarray(ref_point, dtype=float)

@@ -194,6 +194,7 @@ def run_bench(quick: bool = False, progress=None) -> dict:
 
     reps = 2 if quick else 3
     out = {"biofoil_version": __version__, "git_hash": git_hash(), "host": _host(),
+           "backend": "numba (numpy_* and speedup figures: the numpy backend, same run)",
            "quick": quick, "method": "minimum over repeats of the median of several timings",
            "targets": TARGETS}
     note("wake kernel")

@@ -133,6 +133,7 @@ def _fly(run: ArcRun | CaseRun, case, points, model: str | None,
     out.update({k: s[k] for k in ("rms_error_c", "max_error_c", "completed", "mean_speed",
                                   "final_distance_c", "duration_s")})
     out["mean_speed_c"] = s["mean_speed"] / chord
+    out["backend"] = s["backend"]
     return out, res
 
 

@@ -90,13 +90,14 @@ def _neg(a: float) -> float:
     return -a if a != 0 else 0.0
 
 
-def paper_cases(step_deg: float = 10.0, max_deg: float = 30.0) -> list[CaseSpec]:
+def paper_cases(step_deg: float = PAPER.sweep_step_deg,
+                max_deg: float = PAPER.max_te_deg) -> list[CaseSpec]:
     """The paper's sweep: each angle in -30..30 deg by 10 -> 343 schedules."""
     a = np.arange(-max_deg, max_deg + 1e-9, step_deg)
     return [CaseSpec(float(p), float(c), float(n)) for p in a for c in a for n in a]
 
 
-def random_cases(n: int, seed: int, max_deg: float = 30.0, speeds=(0.5, 1.5),
+def random_cases(n: int, seed: int, max_deg: float = PAPER.max_te_deg, speeds=(0.5, 1.5),
                  t_cmd0=(0.35, 0.65)) -> list[CaseSpec]:
     """``n`` random schedules (angles uniform in +-max_deg, rounded to 0.01 deg), initial speeds
     uniform in ``speeds`` and first command times uniform in ``t_cmd0``; reproducible from
@@ -141,6 +142,7 @@ def simulate(spec: SweepSpec, case: CaseSpec) -> dict:
     try:
         rec = run_free(parse_case(case_dict(spec, case), case.case_id))
         out["wake_fallback_steps"] = int(np.sum(rec.wake_fallback))
+        out["backend"] = rec.backend
     except SimulationDiverged as exc:
         out.update({"status": "failed", "error": str(exc)})
         out["wall_s"] = time.perf_counter() - start
@@ -309,12 +311,13 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
 
     import xarray as xr
 
-    rows = []
+    rows, backends = [], set()
     for c in p.cases:
         cid, mirrored = p.source[c.case_id]
         rec = read_case_file(case_path(out_dir, cid))
         if rec is None:
             continue
+        backends.add(rec.get("backend", "numba"))
         if mirrored:
             rec = mirror_record(rec, c)
         f = rec.get("features", {})
@@ -351,9 +354,10 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
 
     ds.attrs.update({"title": "biofoil training sweep", "spec": json.dumps(spec.key()),
                      "biofoil_version": __version__, "git_hash": git_hash(),
-                     "provenance": json.dumps(provenance)})
+                     "provenance": json.dumps(provenance),
+                     "backend": ",".join(sorted(backends))})
     from ..io import write_atomic_netcdf
 
     write_atomic_netcdf(ds, out_dir / "cases.nc")
     st = status(out_dir, p.cases)
-    return {**st, "rows": len(rows)}
+    return {**st, "rows": len(rows), "backend": ",".join(sorted(backends))}

@@ -1,0 +1,77 @@
+"""The backend is chosen once (``backend=`` or BIOFOIL_BACKEND) and recorded in every output."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from biofoil.config import parse_case
+from biofoil.flow.singularities import BackendError, resolve_backend
+from biofoil.io import record_dataset, summary
+from biofoil.sim.freeswim import run_free
+from biofoil.sim.simulation import run_case
+
+PLUNGE = {"body": {"shape": "naca0012", "n_panels": 24, "chord": 1.0},
+          "motion": {"kind": "plunge", "speed": 1.0, "amplitude_c": 0.1,
+                     "reduced_frequency": 1.5},
+          "solver": {"dt": 0.02, "t_end": 0.2}}
+
+
+def test_resolve_backend(monkeypatch):
+    monkeypatch.delenv("BIOFOIL_BACKEND", raising=False)
+    assert resolve_backend() == "numba"
+    monkeypatch.setenv("BIOFOIL_BACKEND", "NumPy ")
+    assert resolve_backend() == "numpy"
+    assert resolve_backend("numba") == "numba"      # the argument wins over the variable
+    with pytest.raises(BackendError, match="backend: 'fortran'"):
+        resolve_backend("fortran")
+    monkeypatch.setenv("BIOFOIL_BACKEND", "cuda")
+    with pytest.raises(BackendError, match="BIOFOIL_BACKEND: 'cuda'"):
+        resolve_backend()
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_backend_recorded_in_record_summary_and_netcdf(backend):
+    case = parse_case(PLUNGE)
+    rec = run_case(case, backend=backend)
+    assert rec.backend == backend
+    assert summary(rec)["backend"] == backend
+    assert record_dataset(rec, PLUNGE).attrs["backend"] == backend
+    free = run_free(parse_case({"vehicle": {}, "solver": {"t_end": 0.01},
+                                "output": {"n_snapshots": 0}}),
+                    backend=backend)
+    assert free.backend == backend
+
+
+def test_backends_agree_on_a_prescribed_run():
+    a = run_case(parse_case(PLUNGE), backend="numba").arrays()
+    b = run_case(parse_case(PLUNGE), backend="numpy").arrays()
+    for k in ("fx", "fy", "moment", "gamma_bound"):
+        assert abs(a[k] - b[k]).max() <= 1e-9 * max(abs(b[k]).max(), 1e-12), k
+
+
+def _cli(args, env_extra, cwd):
+    env = {**os.environ, **env_extra}
+    return subprocess.run([sys.executable, "-m", "biofoil", *args], capture_output=True,
+                          text=True, env=env, cwd=cwd)
+
+
+def test_cli_json_names_the_backend_and_refuses_an_unknown_one(tmp_path: Path):
+    case = tmp_path / "p.toml"
+    case.write_text('[body]\nshape = "naca0012"\nn_panels = 24\n[motion]\nkind = "plunge"\n'
+                    'speed = 1.0\namplitude_c = 0.1\nreduced_frequency = 1.5\n'
+                    '[solver]\ndt = 0.02\nt_end = 0.1\n')
+    r = _cli(["run", str(case), "-o", str(tmp_path / "p.nc"), "--json"],
+             {"BIOFOIL_BACKEND": "numpy"}, tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["backend"] == "numpy"
+    before = sorted(p.name for p in tmp_path.iterdir())
+    r = _cli(["run", str(case), "-o", str(tmp_path / "q.nc")], {"BIOFOIL_BACKEND": "cuda"},
+             tmp_path)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [
+        "error: BIOFOIL_BACKEND: 'cuda' is not one of numba, numpy"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
