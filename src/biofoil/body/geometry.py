@@ -301,3 +301,30 @@ def make_contour(shape: str, n_panels: int, chord: float) -> np.ndarray:
         return resample_contour(dat_contour(s, chord), n_panels)
     raise GeometryError(
         f"shape {shape!r}: expected 'nacaXXXX', 'cylinder' or a path to a Selig .dat file")
+
+
+SHARP_EDGE_DEG = 90.0
+"""A trailing edge whose interior angle is below this [deg] is sharp: potential flow without
+circulation round it is singular (the velocity there grows without bound as the panels
+shrink), so such a body must be lifting (docs/assumptions.md)."""
+
+
+def trailing_edge_angle(contour: np.ndarray) -> float:
+    """Interior angle [rad] of a closed clockwise contour at node 0 (its trailing edge),
+    between the directions to the neighbouring nodes 1 and N-1."""
+    p = np.asarray(contour, dtype=float)
+    a, b = p[1] - p[0], p[-2] - p[0]
+    return float(np.arccos(np.clip(a @ b / (np.hypot(*a) * np.hypot(*b)), -1.0, 1.0)))
+
+
+def check_non_lifting(contour: np.ndarray, lifting: bool, key: str = "body.lifting") -> None:
+    """Refuse non-lifting flow round a sharp trailing edge (a GeometryError naming ``key``):
+    without the Kutta condition the flow turns round the edge with a velocity that diverges
+    as the panels shrink. Smooth bodies (cylinder, ellipse) keep it."""
+    if lifting:
+        return
+    deg = float(np.degrees(trailing_edge_angle(contour)))
+    if deg < SHARP_EDGE_DEG:
+        raise GeometryError(f"{key}: false needs a smooth body, but this one has a sharp "
+                            f"trailing edge ({deg:.1f} deg < {SHARP_EDGE_DEG:g} deg), where "
+                            "flow without circulation is singular; use lifting = true")

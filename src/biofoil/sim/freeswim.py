@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..body.geometry import check_non_lifting
 from ..body.vehicle import Schedule, VertebraBody
 from ..config import FreeCase
 from ..flow.singularities import resolve_backend
@@ -38,6 +39,7 @@ def make_vehicle(case: FreeCase, backend: str = "numba"):
     b, v = case.body, case.vehicle
     vb = VertebraBody(b.chord, b.thickness, b.n_panels, v.x1_c, v.x2_c, v.n_vertebrae,
                       backend)
+    check_non_lifting(vb.contour(0.0), b.lifting)
     sched = Schedule(tuple(case.schedule.times), tuple(np.radians(case.schedule.theta_te_deg)))
     span = v.span if v.span is not None else neutral_span(v.mass, case.solver.rho, vb.area(0.0))
     return vb, sched, RigidBody(v.mass, v.inertia), span

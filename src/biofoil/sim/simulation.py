@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..body import kinematics as kin
-from ..body.geometry import make_contour
+from ..body.geometry import check_non_lifting, make_contour
 from ..config import Case
 from .clock import Simulation, SimulationDiverged, StepOutput
 from .model import UnsteadyFlow
@@ -53,6 +53,7 @@ def make_flow(case: Case, backend: str | None = None) -> UnsteadyFlow:
     b, s = case.body, case.solver
     c = b.chord
     contour = make_contour(b.shape, b.n_panels, b.chord)
+    check_non_lifting(contour, b.is_lifting)
     ref_c = reference_c(case)
     return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
                         lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
