@@ -93,3 +93,20 @@ def test_quick_wagner_thin_section():
     assert thin and all(c.passed for c in thin), thin
     lag = [c for c in res.checks if "thickness lag" in c.quantity]
     assert lag[0].passed, lag
+
+
+def test_paper_plunge_case_against_theodorsen_and_garrick():
+    """The paper's headline validation (Fig. 5, Eq. 8): NACA 0012 plunging at h/c = 0.1
+    cos(2 k tau), k = 1.5, here at 80 and 120 panels over 3 periods. Independent references:
+    Theodorsen's lift amplitude and phase, Garrick's mean thrust (thin-airfoil theory; the
+    12 % thick section with a free wake runs a few percent below it). Measured at this
+    resolution: amplitude -5.7 %, phase -2.6 deg, thrust -6.2 %, 80 -> 120 panels 0.9 %."""
+    res = cases.run_validation(["plunge"], quick=True)[0]
+    by = {c.quantity.split(" 1")[0].split(" 8")[0]: c for c in res.checks}
+    amp, phase = by["lift amplitude"], by["lift phase"]
+    thrust, conv = by["mean thrust"], by["lift amplitude change"]
+    assert abs(amp.deviation) < 0.08          # relative to Theodorsen
+    assert abs(phase.deviation) < 5.0         # deg
+    assert abs(thrust.deviation) < 0.15       # relative to Garrick
+    assert abs(conv.deviation) < 0.02         # converged in panels
+    assert res.passed
