@@ -228,3 +228,12 @@ def test_demo_quick_produces_the_page(tmp_path):
     refs = re.findall(r'(?:src|href)="([^"]+)"', page)  # everything the page links to exists
     assert len(refs) >= 7 and all((out / r).is_file() for r in refs), refs
     assert json.loads((out / "summary.json").read_text())["completed"] is True
+
+
+def test_errormap_bad_scheduler_exit_2_before_any_file(tmp_path):
+    out = tmp_path / "em"
+    p = biofoil("errormap", "-o", out, "--scheduler", "localhost:1")
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.startswith("error: --scheduler:") and "tcp://HOST:PORT" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    assert not out.exists() and p.stdout == ""

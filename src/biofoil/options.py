@@ -1,5 +1,6 @@
-"""Command-line options (``biofoil sweep`` / ``errormap`` / ``tune``) as pydantic models: the
-checks behind their exit-2 lines, so that the command layer only parses and reports.
+"""Command-line options (``biofoil sweep`` / ``errormap`` / ``tune``) as pydantic models, and
+the output-path check of every command: the checks behind their exit-2 lines, so that the
+command layer only parses and reports.
 
 Base level, beside :mod:`biofoil.config` (case files), which it builds on.
 """
@@ -51,6 +52,25 @@ CASE_SECTIONS = ("body", "vehicle", "solver", "initial", "schedule", "output", "
                  "navigation")
 
 
+def check_writable(path: Path, directory: bool = False) -> None:
+    """A ConfigError (exit 2) before any work when ``path`` cannot be written: as a file, or
+    as a directory (created if missing) when ``directory``. Checks the nearest existing
+    ancestor: it must be a writable directory."""
+    import os
+
+    if directory and path.exists() and not path.is_dir():
+        raise ConfigError(f"{path}: exists and is not a directory")
+    if not directory and path.is_dir():
+        raise ConfigError(f"{path}: is a directory, expected a file name")
+    probe = path.absolute() if directory else path.absolute().parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigError(f"{path}: cannot create it, {probe} is a file, not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigError(f"{path}: output location {probe} is not writable")
+
+
 class SweepOptions(_Options):
     """``biofoil sweep``: --paper or --random N, the timing of the commands, an optional
     free-swimming base case whose [body]/[vehicle]/[solver] every case takes."""
@@ -58,6 +78,7 @@ class SweepOptions(_Options):
     output: Path
     paper: bool = False
     random: int | None = None
+    seed: int = 0
     max_deg: float = PAPER.max_te_deg
     workers: int | None = None
     dt: float = PAPER.dt
@@ -149,15 +170,20 @@ class SweepOptions(_Options):
 
 
 class ErrormapOptions(_Options):
-    """``biofoil errormap``: the arcs (radii and speeds as comma-separated lists) and the
-    controllers flown on them."""
+    """``biofoil errormap``: the arcs (radii and speeds as comma-separated lists), the
+    controllers flown on them and their model files, whether they also fly the paper's cases
+    (default: when comparing several controllers), where the runs go."""
 
     radii: list[float]
     speeds: list[float]
     controllers: list[str]
     length_c: float = 20.0
     dt: float = PAPER.dt
+    paper_cases: bool | None = None
+    model: Path | None = None
+    forward_model: Path | None = None
     workers: int | None = None
+    scheduler: str | None = None
     _workers = field_validator("workers")(_workers)
 
     @field_validator("radii", "speeds", mode="before")
@@ -186,6 +212,12 @@ class ErrormapOptions(_Options):
     @classmethod
     def _positive(cls, v: float, info) -> float:
         return cls.positive(v, info.field_name)
+
+    @model_validator(mode="after")
+    def _paper_cases(self):
+        if self.paper_cases is None:
+            self.paper_cases = len(self.controllers) > 1
+        return self
 
 
 class TuneOptions(_Options):

@@ -70,10 +70,7 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
     out.detail(f"{status}: {summ['steps_recorded']} recorded steps in {t_sim:.2f} s wall")
     out.detail(f"summary: {json.dumps(summ)}")
     out.wrote(output)
-    if json_out:
-        typer.echo(json.dumps({**summ, "output": str(output)}))
-    else:
-        out.info(f"wrote {output}")
+    out.result(json_out, {**summ, "output": str(output)}, f"wrote {output}")
     if code:
         fail(f"{message} (partial results written to {output})", code)
 

@@ -1,5 +1,5 @@
 """What every `biofoil` command shares: output levels, the bad-input line and its exit code,
-output-path checks, progress, the console entry point."""
+progress, the console entry point."""
 
 from __future__ import annotations
 
@@ -54,6 +54,13 @@ class Out:
     def warn(self, msg: object) -> None:
         if not self.quiet:
             typer.echo(f"warning: {one_line(msg)}", err=True)
+
+    def result(self, json_out: bool, obj, line: str, indent: int | None = None) -> None:
+        """The result: ``obj`` as JSON on stdout with --json (--quiet too), else ``line``."""
+        if json_out:
+            typer.echo(json.dumps(obj, indent=indent))
+        else:
+            self.info(line)
 
     def config(self, cfg: dict) -> None:
         """The resolved configuration (defaults filled in), one line of JSON."""
@@ -178,22 +185,10 @@ def write(path: Path, text: str) -> Path:
 
 
 def check_writable(path: Path, directory: bool = False) -> None:
-    """Fail (exit 2) before any work when ``path`` cannot be written: as a file, or as a
-    directory (created if missing) when ``directory``. Checks the nearest existing ancestor:
-    it must be a writable directory."""
-    import os
+    """:func:`biofoil.options.check_writable` (the options load when a command first needs them)."""
+    from ..options import check_writable as check
 
-    if directory and path.exists() and not path.is_dir():
-        fail(f"{path}: exists and is not a directory")
-    if not directory and path.is_dir():
-        fail(f"{path}: is a directory, expected a file name")
-    probe = path.absolute() if directory else path.absolute().parent
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir():
-        fail(f"{path}: cannot create it, {probe} is a file, not a directory")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        fail(f"{path}: output location {probe} is not writable")
+    check(path, directory)
 
 
 def run_app(app: typer.Typer, argv: list[str] | None = None) -> typing.NoReturn:

@@ -8,20 +8,8 @@ from pathlib import Path
 
 import typer
 
-from .. import __version__
 from ..defaults import PAPER
 from .cli_output import Out, check_writable, command, fail, write
-
-
-def _sweep_status(status_dir: Path) -> None:
-    from ..studies import sweep as sw
-
-    if not (status_dir / "sweep.json").is_file():
-        fail(f"{status_dir}: not a sweep directory (no sweep.json)")
-    try:
-        typer.echo(json.dumps(sw.status(status_dir)))
-    except (ValueError, KeyError, TypeError) as exc:
-        fail(f"{status_dir / 'sweep.json'}: corrupt sweep file ({exc.__class__.__name__}: {exc})")
 
 
 @command
@@ -49,35 +37,28 @@ def sweep(out: Out,
     import os
     from concurrent.futures.process import BrokenProcessPool
 
-    from ..config import parse_case
     from ..options import SweepOptions
     from ..studies import sweep as sw
 
     if status_dir is not None:
-        return _sweep_status(status_dir)
-    o = SweepOptions.check(output=output, paper=paper, random=random, max_deg=max_deg,
-                           workers=workers, dt=dt, dt2=dt2, dt1=dt1, t_cmd0=t_cmd0,
-                           n_panels=n_panels, base=base)
-    spec = sw.SweepSpec(t_cmd0, dt2, dt1, dt, n_panels,
-                        o.base_tables.get("body", {}).get("chord", PAPER.chord), o.base_tables)
-    cases = sw.paper_cases() if paper else sw.random_cases(random, seed, max_deg=max_deg,
-                                                           t_cmd0=o.t_cmd0_range)
-    parse_case(sw.case_dict(spec, cases[0]), f"{base}" if base else "sweep case")  # one case
+        return typer.echo(json.dumps(sw.read_status(status_dir)))
+    o = SweepOptions.check(output=output, paper=paper, random=random, seed=seed,
+                           max_deg=max_deg, workers=workers, dt=dt, dt2=dt2, dt1=dt1,
+                           t_cmd0=t_cmd0, n_panels=n_panels, base=base)
+    spec, cases = sw.setup(o)
     check_writable(output, directory=True)
     o.check_resumable()
-    pl = sw.plan(cases)
-    out.detail(f"{len(cases)} table rows from {len(pl.canonical)} simulations (mirror "
-               f"symmetry); spec {json.dumps(spec.key())}")
+    out.detail(f"{len(cases)} table rows from {len(sw.plan(cases).canonical)} simulations "
+               f"(mirror symmetry); spec {json.dumps(spec.key())}")
     if (output / "sweep.json").exists():
         out.detail(f"resuming {output}: {json.dumps(sw.status(output, cases))}")
     out.detail("runs on " + (f"Dask at {scheduler}" if scheduler else "this process"
                              if workers == 0 else f"{workers or os.cpu_count()} local worker "
                              "processes"))
-    prov = {"command": "biofoil sweep " + ("--paper" if paper else f"--random {random} "
-                                             f"--seed {seed}"), "biofoil_version": __version__}
     try:
         res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb,
-                                                   prov), "sweep simulations", every_case=True)
+                                                   sw.provenance(o)), "sweep simulations",
+                           every_case=True)
     except BrokenProcessPool:
         fail(f"a sweep worker died; finished cases are kept in {output}; re-run the same "
              "command to resume", 3)
@@ -91,10 +72,8 @@ def sweep(out: Out,
     if res["rows"]:
         sweep_plot(output)
     if out.verbose:
-        for cid in pl.canonical:
-            rec = sw.read_case_file(sw.case_path(output, cid))
-            if rec is not None and rec.get("status") != "ok":
-                out.detail(f"failed {cid}: {rec.get('error', '')}")
+        for cid, error in sw.failures(output, cases):
+            out.detail(f"failed {cid}: {error}")
         out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
         out.detail(f"{output / 'cases'}: {len(list((output / 'cases').glob('*.json')))} case "
                    "files")
@@ -119,46 +98,24 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     network)."""
     import warnings
 
-    from ..config import ConfigError, NavCase, load_case
-    from ..control.controllers import ControllerContext, check_name, make_controller
-    from ..control.navigation import Path2D
-    from ..control.navigation import navigate as run_nav
+    from ..control.navigation import prepare_case
     from ..io import record_dataset, write_atomic_netcdf
     from ..sim.simulation import SimulationDiverged
     from .plotting import navigation_plots
 
-    case = load_case(case_file)
-    if not isinstance(case, NavCase):
-        raise ConfigError(f"{case_file}: waypoints: a navigation case needs [waypoints]")
-    nav = case.navigation
-    if controller is not None:
-        nav.controller = check_name(controller, "--controller")
-    path = Path2D(case.waypoints.points)
-    mpath = model or (Path(nav.model) if nav.model else None)
-    if mpath is not None and not mpath.is_absolute() and model is None:
-        mpath = case_file.parent / mpath
-    ctrl = make_controller(nav.controller,
-                           ControllerContext.from_case(case, str(mpath) if mpath else None),
-                           nav.controller_options, "--controller" if controller is not None
-                           else f"{case_file}: navigation.controller")
+    nc = prepare_case(case_file, controller, model)
+    case, nav, meta = nc.case, nc.case.navigation, nc.meta
     check_writable(output, directory=True)
-    meta = getattr(getattr(ctrl, "net", None), "meta", None) or getattr(
-        getattr(ctrl, "model", None), "meta", None) or {}
     out.detail(f"{case_file}: {len(case.waypoints.points)} waypoints, path "
-               f"{path.length / case.body.chord:.2f} c long; controller {nav.controller}, model "
-               f"{mpath or 'shipped'} ({json.dumps(meta.get('hidden'))} hidden, training "
-               f"data sha256 {str(meta.get('training_data_sha256', '?'))[:12]})")
+               f"{nc.path.length / case.body.chord:.2f} c long; controller {nav.controller}, "
+               f"model {nc.model_path or 'shipped'} ({json.dumps(meta.get('hidden'))} hidden, "
+               f"training data sha256 {str(meta.get('training_data_sha256', '?'))[:12]})")
     out.config(case.model_dump(mode="json"))
-    case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
     traj = output / "trajectory.nc"
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            res = out.progress(lambda cb: run_nav(case, path, ctrl, nav.sampling_s,
-                                                  nav.lookahead_s, nav.max_time_s,
-                                                  (lambda f: cb(int(1000 * f), 1000))
-                                                  if cb else None),
-                               f"navigate {case_file.name} (path fraction)")
+            res = out.progress(nc.run, f"navigate {case_file.name} (path fraction)")
         except SimulationDiverged as exc:  # keep what was computed
             write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
                                                "diverged", str(exc)), traj)
@@ -168,19 +125,15 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
         out.detail(f"t = {t:7.3f} s: command theta_TE -> {cmd:+7.2f} deg")
     output.mkdir(parents=True, exist_ok=True)
-    summ = {**res.summary(case.body.chord), "controller": nav.controller,
-            "sampling_s": nav.sampling_s, "lookahead_s": nav.lookahead_s}
+    summ = nc.summary(res)
     write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json"), "completed",
                                        ""), traj)
     navigation_plots(res, case, output, title=case_file.stem)
     write(output / "summary.json", json.dumps(summ, indent=1))
     out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} controller calls")
     out.wrote(output)
-    if json_out:
-        typer.echo(json.dumps(summ))
-    else:
-        out.info(f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
-                 f"{summ['max_error_c']:.4f} c, completed {summ['completed']}; wrote {output}")
+    out.result(json_out, summ, f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
+               f"{summ['max_error_c']:.4f} c, completed {summ['completed']}; wrote {output}")
 
 
 @command
@@ -204,13 +157,10 @@ def train(out: Out, table: Path = typer.Argument(..., help="Sweep directory (or 
                f"refit on all rows: sse fraction {rep['all_data']['sse_fraction']:.2e}")
     net.save(output)
     out.wrote(output)
-    if json_out:
-        typer.echo(json.dumps(rep, indent=1))
-    else:
-        h = rep["chosen_held_out"]
-        out.info(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
-                 f"rms {h['rms_deg']:.3f} deg, max {h['max_abs_deg']:.3f} deg; all data "
-                 f"sse fraction {rep['all_data']['sse_fraction']:.2e}; wrote {output}")
+    h = rep["chosen_held_out"]
+    out.result(json_out, rep, f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: "
+               f"held-out rms {h['rms_deg']:.3f} deg, max {h['max_abs_deg']:.3f} deg; all data "
+               f"sse fraction {rep['all_data']['sse_fraction']:.2e}; wrote {output}", indent=1)
 
 
 @command
@@ -247,14 +197,11 @@ def train_forward(out: Out, sources: list[Path] = typer.Argument(  # noqa: B008 
         out.detail(f"hidden {t['hidden']}: held-out mean unexplained variance {t['score']:.2e}")
     model.save(output)
     out.wrote(output)
-    if json_out:
-        typer.echo(json.dumps(rep, indent=1))
-    else:
-        h, ch = rep["chosen_held_out"], rep["chained_held_out"]
-        out.info(f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: held-out "
-                 f"rms dy_bar {h['dy_bar']['rms']:.4f}, dtheta "
-                 f"{math.degrees(h['dtheta']['rms']):.3f} deg; 4-step chain position rms "
-                 f"{ch.get('position_rms_c', float('nan')):.4f} c; wrote {output}")
+    h, ch = rep["chosen_held_out"], rep["chained_held_out"]
+    out.result(json_out, rep, f"trained {rep['chosen_hidden']} on {rep['training_rows']} rows: "
+               f"held-out rms dy_bar {h['dy_bar']['rms']:.4f}, dtheta "
+               f"{math.degrees(h['dtheta']['rms']):.3f} deg; 4-step chain position rms "
+               f"{ch.get('position_rms_c', float('nan')):.4f} c; wrote {output}", indent=1)
 
 
 @command
@@ -305,32 +252,19 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
              scheduler: str | None = typer.Option(None, "--scheduler"),
              dt: float = typer.Option(PAPER.dt, "--dt")):
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
-    from ..control.controllers import ControllerContext, make_controller
-    from ..control.forward import load as load_forward
-    from ..control.network import load
     from ..options import ErrormapOptions
     from ..studies import errormap as em
     from .plotting import errormap_plots
 
     o = ErrormapOptions.check(radii=radii, speeds=speeds, controllers=controllers,
-                              length_c=length_c, dt=dt, workers=workers)
-    rs, vs, ctrls = o.radii, o.speeds, o.controllers
-    for c in ctrls:  # build each once here so that bad names and model files fail now
-        m = model if c == "paper-nn" else forward_model if c == "mpc" else None
-        make_controller(c, ControllerContext(model=str(m) if m else None), key="--controllers")
-    with_cases = len(ctrls) > 1 if paper_cases is None else paper_cases
-    if model is not None:
-        load(model)
-    if forward_model is not None:
-        load_forward(forward_model)
+                              length_c=length_c, dt=dt, paper_cases=paper_cases, model=model,
+                              forward_model=forward_model, workers=workers, scheduler=scheduler)
+    ctrls, runs = o.controllers, em.plan_runs(o)
     check_writable(output, directory=True)
-    runs = [em.ArcRun(r, v, c, length_c=length_c, dt=dt) for c in ctrls for r in rs for v in vs]
-    if with_cases:
-        runs += [em.CaseRun(name, c, dt=dt) for c in ctrls for name in em.PAPER_CASES]
     where = (f"Dask at {scheduler}" if scheduler else "this process" if workers == 0
              else "local worker processes")
-    out.detail(f"{len(runs)} runs: controllers {ctrls}, R/c {rs}, V/c {vs}, length "
-               f"{length_c:g} c, dt {dt:g} s, paper cases {with_cases}; model "
+    out.detail(f"{len(runs)} runs: controllers {ctrls}, R/c {o.radii}, V/c {o.speeds}, length "
+               f"{length_c:g} c, dt {dt:g} s, paper cases {o.paper_cases}; model "
                f"{model or 'shipped'}, forward model {forward_model or 'shipped'}; on {where}")
     rows = out.progress(lambda cb: em.run_errormap(runs, output, workers, scheduler,
                                                    str(model) if model else None, cb,

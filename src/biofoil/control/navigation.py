@@ -239,6 +239,64 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     return res
 
 
+@dataclass
+class NavSetup:
+    """A navigation case file made ready to fly (:func:`prepare_case`): the case, its path,
+    the controller built once (so that bad names and model files fail before anything is
+    written), the model file it read (None: shipped) and that model's metadata."""
+
+    case: object                   # a biofoil.config.NavCase
+    path: Path2D
+    controller: object
+    model_path: object = None      # pathlib.Path | None
+    meta: dict = field(default_factory=dict)
+
+    def run(self, progress=None) -> NavResult:
+        """:func:`navigate` with the case's [navigation] settings, its snapshots the start and
+        the end; ``progress(k, 1000)`` with k the path fraction in thousandths."""
+        nav = self.case.navigation
+        self.case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
+        return navigate(self.case, self.path, self.controller, nav.sampling_s,
+                        nav.lookahead_s, nav.max_time_s,
+                        (lambda f: progress(int(1000 * f), 1000)) if progress else None)
+
+    def summary(self, res: NavResult) -> dict:
+        """``res.summary`` in chords with the controller and its timing (summary.json)."""
+        nav = self.case.navigation
+        return {**res.summary(self.case.body.chord), "controller": nav.controller,
+                "sampling_s": nav.sampling_s, "lookahead_s": nav.lookahead_s}
+
+
+def prepare_case(case_file, controller: str | None = None, model=None) -> NavSetup:
+    """Load a navigation case file and build its controller: ``controller`` (a name) and
+    ``model`` (a model file) override the case's navigation.controller and navigation.model
+    (a relative navigation.model is read beside the case file). Bad input raises ConfigError
+    (or ModelError) naming the key: '--controller' when given, else the case's."""
+    from pathlib import Path
+
+    from ..config import ConfigError, NavCase, load_case
+    from .protocol import ControllerContext, check_name, make_controller
+
+    case_file = Path(case_file)
+    case = load_case(case_file)
+    if not isinstance(case, NavCase):
+        raise ConfigError(f"{case_file}: waypoints: a navigation case needs [waypoints]")
+    nav = case.navigation
+    if controller is not None:
+        nav.controller = check_name(controller, "--controller")
+    path = Path2D(case.waypoints.points)
+    mpath = Path(model) if model is not None else Path(nav.model) if nav.model else None
+    if mpath is not None and not mpath.is_absolute() and model is None:
+        mpath = case_file.parent / mpath
+    ctrl = make_controller(nav.controller,
+                           ControllerContext.from_case(case, str(mpath) if mpath else None),
+                           nav.controller_options, "--controller" if controller is not None
+                           else f"{case_file}: navigation.controller")
+    meta = getattr(getattr(ctrl, "net", None), "meta", None) or getattr(
+        getattr(ctrl, "model", None), "meta", None) or {}
+    return NavSetup(case, path, ctrl, mpath, meta)
+
+
 def observation(sw, path: Path2D, s_now: float, lookahead_s: float, theta_prev: float,
                 theta_te_prev: float, sampling_s: float = DT2) -> dict:
     """The observation a controller's ``act`` receives (see

@@ -191,6 +191,33 @@ def read_run_file(path: Path) -> dict | None:
     return batch.read_record(path, FORMAT)
 
 
+def plan_runs(o) -> list[ArcRun | CaseRun]:
+    """``biofoil errormap``'s runs from its options (a :class:`biofoil.options.ErrormapOptions`):
+    every controller on every arc, then on the paper's cases if ``o.paper_cases``. Each
+    controller is built once with its model file and the scheduler address is checked, so
+    that bad input fails now (ConfigError or ModelError, before anything is written)."""
+    from ..config import ConfigError
+    from ..control import forward, network
+    from ..control.controllers import ControllerContext, make_controller
+
+    for c in o.controllers:
+        m = o.model if c == "paper-nn" else o.forward_model if c == "mpc" else None
+        make_controller(c, ControllerContext(model=str(m) if m else None), key="--controllers")
+    if o.model is not None:
+        network.load(o.model)
+    if o.forward_model is not None:
+        forward.load(o.forward_model)
+    try:
+        batch.check_scheduler(o.scheduler)
+    except ValueError as exc:  # a bad address, Dask missing
+        raise ConfigError(str(exc)) from None
+    runs = [ArcRun(r, v, c, length_c=o.length_c, dt=o.dt)
+            for c in o.controllers for r in o.radii for v in o.speeds]
+    if o.paper_cases:
+        runs += [CaseRun(name, c, dt=o.dt) for c in o.controllers for name in PAPER_CASES]
+    return runs
+
+
 def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | None = None,
                  scheduler=None, model: str | None = None, progress=None,
                  forward_model: str | None = None) -> list[dict]:

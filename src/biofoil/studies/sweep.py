@@ -110,6 +110,29 @@ def random_cases(n: int, seed: int, max_deg: float = PAPER.max_te_deg, speeds=(0
             for (a, b, c), s, t in zip(ang, v, t0, strict=True)]
 
 
+def setup(o) -> tuple[SweepSpec, list[CaseSpec]]:
+    """``biofoil sweep``'s spec and cases from its options (a
+    :class:`biofoil.options.SweepOptions`): --paper's or --random's schedules on the base
+    case's tables. One case is parsed as a case file, so that a bad base fails now
+    (ConfigError, before anything is written)."""
+    from ..config import parse_case
+
+    spec = SweepSpec(o.t_cmd0, o.dt2, o.dt1, o.dt, o.n_panels,
+                     o.base_tables.get("body", {}).get("chord", PAPER.chord), o.base_tables)
+    cases = paper_cases() if o.paper else random_cases(o.random, o.seed, max_deg=o.max_deg,
+                                                       t_cmd0=o.t_cmd0_range)
+    parse_case(case_dict(spec, cases[0]), f"{o.base}" if o.base else "sweep case")
+    return spec, cases
+
+
+def provenance(o) -> dict:
+    """The command line and version that made a sweep (kept in sweep.json and cases.nc)."""
+    from .. import __version__
+
+    return {"command": "biofoil sweep " + ("--paper" if o.paper else f"--random {o.random} "
+                                             f"--seed {o.seed}"), "biofoil_version": __version__}
+
+
 # --------------------------------------------------------------------------------------------
 # One case
 # --------------------------------------------------------------------------------------------
@@ -269,6 +292,31 @@ def status(out_dir: Path, cases: list[CaseSpec] | None = None) -> dict:
             failed += 1
     return {"simulations": len(p.canonical), "done": done, "failed": failed, "left": left,
             "table_rows": len(cases)}
+
+
+def read_status(out_dir: Path) -> dict:
+    """:func:`status` of a sweep directory; a ConfigError when it is none or its sweep.json is
+    corrupt (``biofoil sweep --status``)."""
+    from ..config import ConfigError
+
+    out_dir = Path(out_dir)
+    if not (out_dir / "sweep.json").is_file():
+        raise ConfigError(f"{out_dir}: not a sweep directory (no sweep.json)")
+    try:
+        return status(out_dir)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(f"{out_dir / 'sweep.json'}: corrupt sweep file "
+                          f"({exc.__class__.__name__}: {exc})") from None
+
+
+def failures(out_dir: Path, cases: list[CaseSpec]) -> list[tuple[str, str]]:
+    """(case id, error) of each simulation of ``cases`` that ran and failed."""
+    out = []
+    for cid in plan(cases).canonical:
+        rec = read_case_file(case_path(out_dir, cid))
+        if rec is not None and rec.get("status") != "ok":
+            out.append((cid, rec.get("error", "")))
+    return out
 
 
 def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: int | None = None,
