@@ -3,7 +3,7 @@
 Bad input: one line on stderr naming the key or file, exit code 2, no traceback. A run that
 diverges: one line with the step, the time and the cause, exit code 3, and the partial record
 is still written. What every command shares (output levels, the error line, output checks,
-progress) is in cli_output; the option checks are config's *Options models.
+progress) is in cli_output; the option checks are options.py's models.
 """
 
 from __future__ import annotations
@@ -246,9 +246,7 @@ for _cmd in (run, validate, plot, bench, sweep, navigate, train, train_forward, 
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point: runs the command in ``argv`` (default: sys.argv[1:]) and
-    exits with its code. Usage errors (unknown option, bad option type, missing argument) are
-    one line on stderr with exit code 2, like every other bad input."""
+    """Console-script entry point: :func:`run_app` on ``argv`` (default: sys.argv[1:])."""
     run_app(app, argv)
 
 
