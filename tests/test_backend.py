@@ -75,3 +75,41 @@ def test_cli_json_names_the_backend_and_refuses_an_unknown_one(tmp_path: Path):
     assert r.stderr.strip().splitlines() == [
         "error: BIOFOIL_BACKEND: 'cuda' is not one of numba, numpy"]
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_numpy_backend_runs_the_numpy_reference(monkeypatch):
+    """Spies on the NumPy references: a numpy-backend free swim calls every one of them and
+    the compiled backend none (so "numpy" cannot silently fall back to compiled kernels)."""
+    from biofoil.body import vehicle
+    from biofoil.flow import panel, singularities, wake
+    from biofoil.sim import model
+
+    calls: dict[str, int] = {}
+
+    def spy(mod, name):
+        real = getattr(mod, name)
+
+        def wrapped(*a, **k):
+            calls[name] = calls.get(name, 0) + 1
+            return real(*a, **k)
+
+        monkeypatch.setattr(mod, name, wrapped)
+
+    spy(singularities, "blob_velocity_np")
+    spy(singularities, "panels_velocity_np")
+    spy(panel, "unwrap_angles")                    # only the reference loop unwraps in Python
+    spy(model, "pressure_coefficient")
+    spy(wake, "amalgamate_np")
+    spy(vehicle.VertebraBody, "_contour_np")
+    case = parse_case({"vehicle": {}, "schedule": {"times": [0.0, 0.05],
+                                                   "theta_te_deg": [0.0, 5.0]},
+                       "solver": {"t_end": 0.05, "amalgamate_far_c": 0.01},
+                       "output": {"n_snapshots": 0}})
+    run_free(case, backend="numba")
+    # (amalgamation with a single vortex, after the first step, is the NumPy rule on both)
+    assert set(calls) <= {"amalgamate_np"} and calls.get("amalgamate_np", 0) <= 1, calls
+    calls.clear()
+    run_free(case, backend="numpy")
+    assert set(calls) == {"blob_velocity_np", "panels_velocity_np", "unwrap_angles",
+                          "pressure_coefficient", "amalgamate_np", "_contour_np"}, calls
+    assert calls["amalgamate_np"] == 20           # every step

@@ -76,7 +76,8 @@ def test_imports_point_down(path):
     for target, names in _imports(path)[0]:
         units = [target[0]] if target else [n for n in names if n in LAYER]
         for u in units:
-            assert LAYER.get(u, 0) <= LAYER[me], f"{me} imports {'.'.join(target) or names}"
+            assert u in LAYER, f"{me} imports {u}, which has no layer"
+            assert LAYER[u] <= LAYER[me], f"{me} imports {'.'.join(target) or names}"
 
 
 @pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(SRC)))
@@ -111,6 +112,9 @@ def test_no_private_name_crosses_a_module(path):
                 assert not (a.name.startswith("_") and not a.name.startswith("__")), \
                     f"imports private {a.name} from {node.module}"
                 mods.add(a.asname or a.name)
+        elif isinstance(node, ast.Import):     # import biofoil.x as m; m._y
+            mods |= {a.asname for a in node.names
+                     if a.name.startswith("biofoil") and a.asname}
     for node in ast.walk(tree):
         if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
                 and node.value.id in mods and node.attr.startswith("_")

@@ -2,7 +2,9 @@
 
 The recorded set (tests/regression/data, made by ``python tests/regression/record.py`` from the
 code before the restructuring) is reproduced through the public interface: the compiled path
-to 1e-10 relative, the NumPy reference path (BIOFOIL_BACKEND=numpy) to 1e-9 on a subset. The
+to 1e-10 relative, the NumPy reference path (BIOFOIL_BACKEND=numpy) on a subset to 1e-12
+(the issue asks 1e-9; the reference path is deterministic, and 1e-9 is about the gap between
+the two backends, so it could not tell one from the other). The
 long set (full validate, the paper sweep, the full error map) is checked by
 ``python tests/regression/record.py --check --full``.
 """
@@ -33,7 +35,7 @@ def test_compiled_path_reproduces_recorded_figures(name, tmp_path):
 
 @pytest.mark.parametrize("name", ["sweep_random", "env_rollout"])
 def test_numpy_path_reproduces_recorded_figures(name, tmp_path):
-    _check(name, tmp_path, "numpy", 1e-9)
+    _check(name, tmp_path, "numpy", 1e-12)
 
 
 def test_compare_catches_a_change():

@@ -267,7 +267,7 @@ class WaypointEnv(gym.Env):
         self.path = path
         case = self.case.model_copy(update={"initial": ini.model_copy(update={"speed": V})})
         self.swimmer = sw = Swimmer(case)
-        self._sim = Simulation(sw, 2**62, checks=sw.checks(), after=[self._track])
+        self._sim = Simulation(sw, 2**62, state_checks=sw.state_checks(), after=[self._track])
         self._t_max = (self.max_time_s if self.max_time_s is not None
                        else 1.5 * path.length / max(V, 1e-6))
         self._s_hint = path.project(self._xy())[0]

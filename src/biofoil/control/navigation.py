@@ -229,7 +229,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
         if progress:
             progress(min(nav["s_now"] / path.length, 1.0))
 
-    Simulation(sw, n_max, recorders=recorders, checks=sw.checks(), before=[where],
+    Simulation(sw, n_max, recorders=recorders, state_checks=sw.state_checks(), before=[where],
                after=[track], controller=steer, sampling_steps=per).run()
     res.record = recorders[0].finish()
     res.record.snapshots.append((sw.t, sw.outline(), wake_array(sw.flow.wake)))

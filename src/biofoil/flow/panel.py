@@ -115,7 +115,8 @@ def _solve_A(mats: BodyMatrices, b: np.ndarray) -> np.ndarray:
 
 def unwrap_angles(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     """Continue ``previous`` angles by the wrapped increments to ``raw`` (same length)."""
-    return previous + wrap_angle(raw - previous)
+    # (previous + remainder) - pi, in this order: the NumPy reference's rounding
+    return previous + np.remainder(raw - previous + np.pi, TWO_PI) - np.pi
 
 
 NO_KUTTA_ROOT = "unsteady Kutta condition has no real root (discriminant < 0)"

@@ -1,22 +1,27 @@
 """The one simulation clock: it owns stepping, stop criteria, the divergence checks, the
 recorders, progress and the controller hook. A model only knows how to step.
 
-A model meets a three-line contract (``sim.model.UnsteadyBody`` for prescribed motion,
+A model meets a small contract (``sim.simulation.PrescribedBody`` for prescribed motion,
 ``sim.freeswim.Swimmer`` for the free vehicle):
 
 * ``model.k``: steps done; ``model.t``: the time the next step solves [s];
-* ``model.step()`` advances one dt through the named phases and returns a
-  :class:`StepOutput`; it records nothing, writes nothing, checks nothing.
+* ``model.step()`` computes one dt through the named phases and returns a
+  :class:`StepOutput` (the solved instant and the state it leads to) without taking it on;
+* ``model.commit(out)`` takes it on (sheds and convects the wake, moves the body, k += 1).
+  Neither records, writes or checks anything.
 
 Each iteration of :meth:`Simulation.run`:
 
 1. ``before`` hooks (each may call :meth:`Simulation.stop`; a stop ends the run here);
 2. the controller hook, every ``sampling_steps`` steps (``model.k % sampling_steps == 0``);
 3. ``model.step()``; a solver failure becomes :class:`SimulationDiverged`;
-4. recorders, each every ``every`` steps and at the last step of the run;
-5. divergence checks (``check(out) -> cause or ""``); a cause stops with
-   :class:`SimulationDiverged` carrying the step, the time, the cause and what was recorded;
-6. ``after`` hooks (may stop), then progress ``progress(k, n)``.
+4. ``checks`` of the solved instant (``check(out) -> cause or ""``): a cause stops with
+   :class:`SimulationDiverged` (the step, the time, the cause, what was recorded) before the
+   instant is recorded or taken on;
+5. recorders, each every ``every`` steps and at the last step of the run;
+6. ``model.commit(out)``, then ``state_checks`` of the new state (a cause stops as in 4,
+   the step recorded and taken on);
+7. ``after`` hooks (may stop), then progress ``progress(k, n)``.
 
 Orchestration level (after Oceananigans' ``Simulation``; DESIGN.md section 2).
 """
@@ -79,13 +84,14 @@ class Simulation:
     """Drive ``model`` for up to ``n_steps`` steps (see the module docstring)."""
 
     def __init__(self, model, n_steps: int, *, recorders: Sequence[Recorder] = (),
-                 checks: Sequence[Check] = (), before: Sequence[Hook] = (),
+                 checks: Sequence[Check] = (), state_checks: Sequence[Check] = (),
+                 before: Sequence[Hook] = (),
                  after: Sequence[Hook] = (), controller: Hook | None = None,
                  sampling_steps: int = 1, progress: Callable[[int, int], None] | None = None):
         self.model = model
         self.n_steps = int(n_steps)
         self.recorders = list(recorders)
-        self.checks = list(checks)
+        self.checks, self.state_checks = list(checks), list(state_checks)
         self.before, self.after = list(before), list(after)
         self.controller = controller
         self.sampling_steps = max(1, int(sampling_steps))
@@ -120,14 +126,13 @@ class Simulation:
             except SOLVER_ERRORS as exc:
                 raise SimulationDiverged(k, t, str(exc), self._partial()) from None
             self.last = out
+            self._check(self.checks, out)
             last = i == n_run - 1
             for rec in self.recorders:
                 if out.k % rec.every == 0 or last:
                     rec.record(out)
-            for check in self.checks:
-                cause = check(out)
-                if cause:
-                    raise SimulationDiverged(out.k, out.t, cause, self._partial())
+            model.commit(out)
+            self._check(self.state_checks, out)
             for hook in self.after:
                 hook(self)
             if self.progress is not None:
@@ -135,6 +140,12 @@ class Simulation:
             if self.stop_reason:
                 break
         return self.stop_reason
+
+    def _check(self, checks, out: StepOutput) -> None:
+        for check in checks:
+            cause = check(out)
+            if cause:
+                raise SimulationDiverged(out.k, out.t, cause, self._partial())
 
     def _partial(self):
         for rec in self.recorders:

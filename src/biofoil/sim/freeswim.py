@@ -34,9 +34,10 @@ def neutral_span(mass: float, rho: float, area: float) -> float:
     return mass / (rho * area)
 
 
-def make_vehicle(case: FreeCase, backend: str = "numba"):
-    """(VertebraBody, Schedule, RigidBody, span) of a case."""
+def make_vehicle(case: FreeCase, backend: str | None = None):
+    """(VertebraBody, Schedule, RigidBody, span) of a case (None: BIOFOIL_BACKEND)."""
     b, v = case.body, case.vehicle
+    backend = resolve_backend(backend)
     vb = VertebraBody(b.chord, b.thickness, b.n_panels, v.x1_c, v.x2_c, v.n_vertebrae,
                       backend)
     check_non_lifting(vb.contour(0.0), b.lifting)
@@ -111,8 +112,8 @@ class Swimmer:
         return self._ma[1]
 
     def step(self) -> StepOutput:
-        """One dt from ``self.t``: deform -> place, solve, Eq. 5 loads -> couple -> shed and
-        convect. On return ``state`` is the body at t + dt."""
+        """One dt from ``self.t``: deform -> place, solve, Eq. 5 loads -> couple; the output's
+        ``state`` is the body at t + dt (:meth:`commit` sheds, convects and takes it on)."""
         k = self.k + 1
         t, dt = k * self.dt, self.dt
         flow, vb, state, span = self.flow, self.vb, self.state, self.span
@@ -129,13 +130,15 @@ class Swimmer:
         dU = backward_difference(self._u_hist, dt)
         new = self.coupling(state, self.rigid, force, moment, dt,
                             ma_body=self.added_mass_body(), dU=dU)
-        # shed the wake panel's vortex and convect the wake
-        flow.advance(r)
-        self.k, self.state = k, new
         return StepOutput(k, t, r, wake, new, {"theta_te": th_te,
                                                "loads": (force[0], force[1], moment)})
 
-    def checks(self) -> list:
+    def commit(self, out: StepOutput) -> None:
+        """Take the step on: shed the wake panel's vortex, convect the wake, move the body."""
+        self.flow.advance(out.instant)
+        self.k, self.state = out.k, out.state
+
+    def state_checks(self) -> list:
         """The divergence checks of a free run (for the clock)."""
         v_max, factor = self.v_max, self.case.solver.max_speed_factor
 
@@ -179,5 +182,5 @@ def run_free(case: FreeCase, progress: Callable[[int, int], None] | None = None,
     sw = Swimmer(case, backend)
     n = int(round(case.solver.t_end / case.solver.dt))
     recs = sw.recorders(case.output.every)
-    Simulation(sw, n, recorders=recs, checks=sw.checks(), progress=progress).run()
+    Simulation(sw, n, recorders=recs, state_checks=sw.state_checks(), progress=progress).run()
     return recs[0].finish()

@@ -76,14 +76,17 @@ class PrescribedBody:
         return (self.k + 1) * self.dt
 
     def step(self) -> StepOutput:
+        """The instant at t = (k + 1) dt: place, solve the N + 3 unknowns, Eq. 5 loads."""
         k = self.k + 1
         t = k * self.dt
         pose = self.motion.pose(t)
-        r = self.flow.solve(t, pose)           # place, solve the N + 3 unknowns, Eq. 5 loads
-        wake = self.flow.wake
-        self.flow.advance(r)                   # shed and convect
-        self.k = k
-        return StepOutput(k, t, r, wake, pose, {})
+        r = self.flow.solve(t, pose)
+        return StepOutput(k, t, r, self.flow.wake, pose, {})
+
+    def commit(self, out: StepOutput) -> None:
+        """Take the step on: shed and convect the wake."""
+        self.flow.advance(out.instant)
+        self.k = out.k
 
 
 def run_case(case: Case, progress: Callable[[int, int], None] | None = None,
