@@ -30,7 +30,7 @@ def test_path_arc_length_and_projection():
 
 @pytest.mark.parametrize("pts,msg", [([[0, 0]], "at least 2"), ([[0, 0], [0, 0], [1, 1]],
                                                                  "duplicate"),
-                                     ([[0, 0], [np.nan, 1]], "NaN")])
+                                     ([[0, 0], [np.nan, 1]], "NaN|finite number")])
 def test_bad_waypoints(pts, msg):
     with pytest.raises(PathError, match=msg):
         Path2D(pts)
@@ -110,7 +110,8 @@ def test_navigate_cli_outputs_and_bad_input(tmp_path):
     for f in ("trajectory.nc", "trajectory.png", "error.png"):
         assert (out / f).stat().st_size > 1000
     for text, needle in [("[waypoints]\npoints = [[0.0, 0.0]]\n", "at least 2"),
-                         ("[waypoints]\npoints = [[0.0, 0.0], [nan, 1.0]]\n", "NaN"),
+                         ("[waypoints]\npoints = [[0.0, 0.0], [nan, 1.0]]\n",
+                          "points.1.0: Input should be a finite number"),
                          ("[waypoints]\npoints = [[0, 0], [0, 0], [1, 1]]\n", "duplicate"),
                          ("[navigation]\nsampling_s = 1\n", "waypoints")]:
         case.write_text(text)

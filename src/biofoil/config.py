@@ -22,7 +22,10 @@ class ConfigError(ValueError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=False, validate_default=True)
+    # strict: no string for a number ("0.05"), no number or string for a boolean (1, "yes");
+    # an integer for a float key is still fine; no NaN or infinity anywhere
+    model_config = ConfigDict(extra="forbid", strict=True, validate_default=True,
+                              allow_inf_nan=False)
 
     @model_validator(mode="before")
     @classmethod
@@ -152,6 +155,8 @@ class Solver(_Strict):
 
 
 def _check_steps(solver):
+    if solver.dt > solver.t_end:
+        raise ValueError(f"dt = {solver.dt:g} s is longer than t_end = {solver.t_end:g} s")
     n = solver.t_end / solver.dt
     if n > solver.max_steps:
         raise ValueError(f"t_end / dt = {n:.0f} steps exceeds max_steps = {solver.max_steps}")
