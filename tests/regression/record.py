@@ -7,6 +7,11 @@ no result (issue [design]).
     python tests/regression/record.py --check [--full]   # compare instead of record
     python tests/regression/record.py --backend numpy --only sweep_random,env_rollout
 
+Deliberate changes since the set was first recorded (before the restructuring, 5bdeb1e):
+* issue [fidelity] 6: the shipped paper network re-chosen by a held-out split by case ((5, 5)
+  hidden nodes instead of (20, 20)): navigate_square, errormap_short and errormap_full were
+  re-recorded with it (the square's rms error 0.03798 -> 0.03515 c). Nothing else changed.
+
 The quick set is reproduced by ``tests/regression/test_regression.py`` (compiled path to 1e-10
 relative, NumPy path to 1e-9 on a subset). Every figure is produced through the public
 interface (the ``biofoil`` command and the top-level Python API), so it survives moves inside

@@ -22,7 +22,7 @@ from .mlp import MLP, MODEL_FORMAT, ModelError, read_json_object
 
 __all__ = ["DEFINITIONS", "FEATURES", "MODEL_FORMAT", "TARGET", "ModelError", "Network", "fit",
            "load", "load_shipped", "metrics", "read_json_object", "shipped_model_path",
-           "train", "training_table"]
+           "train", "training_cases", "training_table"]
 
 FEATURES = ["theta_te_deg", "k", "dy_bar", "dtheta_deg"]
 TARGET = "theta_te_next_deg"
@@ -78,7 +78,16 @@ def load_shipped() -> Network:
 def training_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
     """(X, y, sha256) from a sweep directory's cases.csv (or the csv itself); mirror-augmented:
     every row's mirror (all four inputs and the target negated) is added unless already
-    present. Only status 'ok' rows."""
+    present. Only status 'ok' rows. (:func:`training_cases` also gives each row's case.)"""
+    X, y, digest, _ = training_cases(path)
+    return X, y, digest
+
+
+def training_cases(path: str | Path) -> tuple[np.ndarray, np.ndarray, str, np.ndarray]:
+    """:func:`training_table` and, per row, its case group: the case id of cases.csv that
+    the row belongs to, a mirrored case (``mirrored_from``) and an added mirror row counting
+    as their source case, so that a case and its mirror always fall on the same side of a
+    split."""
     import csv
 
     p = Path(path)
@@ -87,7 +96,7 @@ def training_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
     f = p / "cases.csv" if p.is_dir() else p
     if not f.is_file():
         raise ModelError(f"{p}: no cases.csv (run `biofoil sweep` first)")
-    rows = []
+    rows, groups = [], []
     need = ["status", *FEATURES, TARGET]
     try:
         with f.open(newline="") as fh:
@@ -95,7 +104,7 @@ def training_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
             missing = [k for k in need if k not in (reader.fieldnames or [])]
             if missing:
                 raise ModelError(f"{f}: not a sweep table: no column {missing[0]!r}")
-            for r in reader:
+            for i, r in enumerate(reader):
                 if r.get("status") != "ok":
                     continue
                 try:
@@ -106,18 +115,22 @@ def training_table(path: str | Path) -> tuple[np.ndarray, np.ndarray, str]:
                 if bad:
                     raise ModelError(f"{f}: row {r.get('case_id')!r}: {bad[0]} is not finite")
                 rows.append(vals)
+                groups.append(r.get("mirrored_from") or r.get("case_id") or f"row{i}")
     except (UnicodeDecodeError, csv.Error) as exc:
         raise ModelError(f"{f}: not a CSV sweep table ({exc.__class__.__name__})") from None
     if len(rows) < 10:
         raise ModelError(f"{f}: only {len(rows)} usable rows, need at least 10")
     a = np.asarray(rows)
+    g = list(groups)
     key = {tuple(np.round(r, 9)) for r in a}
-    mir = np.array([-r for r in a if tuple(np.round(-r, 9) + 0.0) not in key])
-    if len(mir):
-        a = np.vstack([a, mir])
-    a = a[np.lexsort(a.T[::-1])]  # order-independent
+    add = [(i, -r) for i, r in enumerate(a) if tuple(np.round(-r, 9) + 0.0) not in key]
+    if add:
+        a = np.vstack([a, np.array([r for _, r in add])])
+        g += [groups[i] for i, _ in add]
+    order = np.lexsort(a.T[::-1])  # order-independent
+    a = a[order]
     h = hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
-    return a[:, :4], a[:, 4], h
+    return a[:, :4], a[:, 4], h, np.asarray(g, dtype=object)[order]
 
 
 def fit(X: np.ndarray, y: np.ndarray, hidden: tuple[int, int] = (10, 10), seed: int = 0,
@@ -135,13 +148,18 @@ def metrics(net: Network, X: np.ndarray, y: np.ndarray) -> dict:
 
 def train(table: str | Path, sizes=((5, 5), (10, 10), (20, 20)), seed: int = 0,
           holdout: float = 0.2) -> tuple[Network, dict]:
-    """Try the hidden sizes on a random 80/20 split, choose the smallest whose held-out RMS is
-    within 10 % of the best, refit it on all the data. Returns (network, report)."""
-    X, y, digest = training_table(table)
+    """Try the hidden sizes on a split by case (``holdout`` of the case groups, a case and
+    its mirror together, drawn with ``seed``; never by row of the mirror-augmented table),
+    choose the smallest whose held-out RMS is within 10 % of the best, refit it on all the
+    data. Returns (network, report): the report names the ``train_cases`` and
+    ``heldout_cases`` (case ids of cases.csv) and the chosen model's ``heldout_rms_deg``."""
+    X, y, digest, groups = training_cases(table)
+    names = np.array(sorted(set(groups)), dtype=object)
     rng = np.random.default_rng(seed)
-    idx = rng.permutation(len(y))
-    n_test = max(1, int(round(holdout * len(y))))
-    te, tr = idx[:n_test], idx[n_test:]
+    n_test = min(len(names) - 1, max(1, int(round(holdout * len(names)))))
+    held = set(names[rng.permutation(len(names))[:n_test]])
+    is_te = np.array([gi in held for gi in groups])
+    te, tr = np.flatnonzero(is_te), np.flatnonzero(~is_te)
     trials = []
     for h in sizes:
         net = fit(X[tr], y[tr], tuple(h), seed)
@@ -150,9 +168,26 @@ def train(table: str | Path, sizes=((5, 5), (10, 10), (20, 20)), seed: int = 0,
     best = min(t["held_out"]["rms_deg"] for t in trials)
     chosen = next(t for t in trials if t["held_out"]["rms_deg"] <= 1.1 * best)
     net = fit(X, y, tuple(chosen["hidden"]), seed)
+    cases = _case_ids(table)
     report = {"trials": trials, "chosen_hidden": chosen["hidden"],
-              "chosen_held_out": chosen["held_out"], "all_data": metrics(net, X, y),
+              "chosen_held_out": chosen["held_out"],
+              "heldout_rms_deg": chosen["held_out"]["rms_deg"],
+              "split": "by case: a case and its mirror on the same side",
+              "train_cases": [c for c in cases if cases[c] not in held],
+              "heldout_cases": [c for c in cases if cases[c] in held],
+              "all_data": metrics(net, X, y),
               "training_rows": int(len(y)), "training_data_sha256": digest}
     net.meta.update({"biofoil_version": __version__, "training_data_sha256": digest,
                      "report": report})
     return net, report
+
+
+def _case_ids(table: str | Path) -> dict:
+    """{case id: its group} of the 'ok' rows of a sweep table, in file order."""
+    import csv
+
+    p = Path(table)
+    f = p / "cases.csv" if p.is_dir() else p
+    with f.open(newline="") as fh:
+        return {r["case_id"]: (r.get("mirrored_from") or r["case_id"])
+                for r in csv.DictReader(fh) if r.get("status") == "ok" and r.get("case_id")}
