@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -40,7 +41,10 @@ def _reference_predict(d: dict, x: np.ndarray) -> np.ndarray:
     return y * np.asarray(d["y_std"], float) + np.asarray(d["y_mean"], float)
 
 
-# values the pre-MLP code predicted on these grids (recorded before the change)
+# values the pre-MLP code predicted on these grids (recorded before the change; the paper
+# network's are those of the (20, 20) model shipped until issue [fidelity], kept in
+# tests/data/paper_nn_20x20.json)
+OLD_PAPER_NN = Path(__file__).resolve().parent / "data" / "paper_nn_20x20.json"
 PAPER_FIRST = [-106.7273414841474, -107.58629369652967, -101.76065468985635]
 FORWARD_FIRST = [-1.29338626698427, -0.4463811266261867, 0.28992919332407874,
                  1.3826457569426047, -0.20522524243375093, 2.032092483128272]
@@ -56,7 +60,10 @@ def test_shipped_models_predict_as_before_bit_for_bit():
     d6 = json.loads(forward.shipped_model_path().read_text())
     assert np.array_equal(pn, _reference_predict(d4, g4))
     assert np.array_equal(pf, _reference_predict(d6, g6))
-    assert np.allclose(pn[:3], PAPER_FIRST, rtol=1e-12, atol=0)
+    old = network.load(OLD_PAPER_NN)
+    assert np.array_equal(old.predict(g4), _reference_predict(json.loads(
+        OLD_PAPER_NN.read_text()), g4))
+    assert np.allclose(old.predict(g4)[:3], PAPER_FIRST, rtol=1e-12, atol=0)
     assert np.allclose(pf[0], FORWARD_FIRST, rtol=1e-12, atol=0)
     assert isinstance(net, MLP) and isinstance(fm, MLP)
     assert (fm.dt2, fm.chord) == (d6["dt2"], d6["chord"])
