@@ -1,0 +1,152 @@
+"""Promises kept under faults (issue [harden]): strict JSON, failed error-map runs, no
+worker outliving its parent."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def biofoil(*args, cwd=None, env=None):
+    return subprocess.run([sys.executable, "-m", "biofoil", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd,
+                          env={**os.environ, **(env or {})})
+
+
+def strict_loads(text: str):
+    """json.loads that refuses NaN / Infinity (which json.loads accepts by default)."""
+    def bad(c):
+        raise ValueError(f"non-strict JSON constant {c}")
+
+    return json.loads(text, parse_constant=bad)
+
+
+def test_strict_json_for_a_diverged_run(tmp_path):
+    """A run that diverges at its first step has no recorded step: every mean is missing,
+    and --json says null for it, not NaN."""
+    case = tmp_path / "c.toml"
+    case.write_text('[body]\nshape = "naca0012"\nn_panels = 24\n[motion]\nkind = "impulsive"\n'
+                    'speed = 1.0\nalpha_deg = 5.0\n[solver]\ndt = 0.05\nt_end = 1.0\n'
+                    'max_iter = 2\n')
+    p = biofoil("run", case, "-o", tmp_path / "o.nc", "--json")
+    assert p.returncode == 3
+    s = strict_loads(p.stdout)
+    assert s["status"] == "diverged" and s["steps_recorded"] == 0
+
+
+def test_io_strict_json():
+    import numpy as np
+
+    from biofoil.io import json_text
+
+    text = json_text({"a": float("nan"), "b": [1.0, np.float64("inf"), np.int64(3)],
+                      "c": np.array([1.5, np.nan]), "d": np.bool_(True)})
+    assert strict_loads(text) == {"a": None, "b": [1.0, None, 3], "c": [1.5, None], "d": True}
+
+
+BOOM = """from biofoil.sim.clock import SimulationDiverged
+
+
+class Boom:
+    name = "boom"
+
+    def reset(self):
+        pass
+
+    def act(self, obs):
+        raise SimulationDiverged(1, 0.0, "forced failure", None)
+"""
+
+
+def test_errormap_with_failed_runs_exits_3_and_keeps_the_rest(tmp_path):
+    (tmp_path / "boom_ctrl.py").write_text(BOOM)
+    env = {"PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    out = tmp_path / "em"
+    p = biofoil("errormap", "-o", out, "--radii", "8", "--speeds", "2.2", "--length-c", "2",
+                "--controllers", "paper-nn,boom_ctrl:Boom", "--no-paper-cases",
+                "--workers", "0", env=env, cwd=tmp_path)
+    assert p.returncode == 3, p.stderr
+    err = p.stderr.strip().splitlines()
+    assert err[-1].startswith("error: 1 of 2 error-map runs failed"), err
+    rows = strict_loads((out / "errormap.json").read_text())
+    assert {r["controller"]: r["status"] for r in rows} == {"paper-nn": "ok",
+                                                            "boom_ctrl:Boom": "failed"}
+    assert strict_loads((out / "comparison.json").read_text())
+
+
+WORKER_PROBE = """
+import os, sys, time
+from biofoil.studies import batch
+
+def job(i):
+    time.sleep(60)
+    return {"i": i}
+
+if __name__ == "__main__":
+    ex = batch.process_pool(2)
+    futs = [ex.submit(os.getpid) for _ in range(2)]
+    print(" ".join(str(f.result()) for f in futs), flush=True)
+    print("pids", *[p.pid for p in ex._processes.values()], flush=True)
+    ex.submit(job, 1); ex.submit(job, 2)
+    time.sleep(120)
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    st = Path(f"/proc/{pid}/stat")
+    return not (st.exists() and st.read_text().split(")")[-1].split()[0] == "Z")
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="parent-death watch is Linux-tested")
+def test_pool_workers_exit_when_the_parent_is_killed(tmp_path):
+    """SIGKILL of the parent cannot be caught: the workers watch for it themselves
+    (batch.init_worker) and exit within a few seconds."""
+    script = tmp_path / "probe.py"
+    script.write_text(WORKER_PROBE)
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        proc.stdout.readline()
+        pids = [int(x) for x in proc.stdout.readline().split()[1:]]
+        assert pids and all(_alive(p) for p in pids)  # the pool spawns on demand: 1 or 2
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+        deadline = time.time() + 15
+        while time.time() < deadline and any(_alive(p) for p in pids):
+            time.sleep(0.2)
+        assert not [p for p in pids if _alive(p)], "pool workers outlived their parent"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_nothing_overwrites_an_input(tmp_path):
+    case = tmp_path / "same.toml"
+    text = ('[body]\nshape = "naca0012"\nn_panels = 24\n[motion]\nkind = "surge"\n'
+            'speed = 1.0\n[solver]\ndt = 0.05\nt_end = 0.1\n')
+    case.write_text(text)
+    table = ROOT / "src" / "biofoil" / "data" / "paper_sweep_cases.csv"
+    local = tmp_path / "cases.csv"
+    local.write_bytes(table.read_bytes())
+    for args, path in [(("run", case, "-o", case), case),
+                       (("train", local, "-o", local), local),
+                       (("train-forward", tmp_path / "d", "-o", tmp_path / "fm.json", "--table",
+                         tmp_path / "fm.json"), tmp_path / "fm.json"),
+                       (("run", case, "-o", "/proc/out.nc"), None)]:
+        before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+        p = biofoil(*args, cwd=tmp_path)
+        assert p.returncode == 2, (args, p.stderr)
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: "), lines
+        assert ("is an input" if path else "/proc") in lines[0]
+        assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
