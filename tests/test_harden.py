@@ -150,3 +150,107 @@ def test_nothing_overwrites_an_input(tmp_path):
         assert len(lines) == 1 and lines[0].startswith("error: "), lines
         assert ("is an input" if path else "/proc") in lines[0]
         assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+
+
+LONG = ('[body]\nshape = "naca0012"\nn_panels = 40\n[motion]\nkind = "impulsive"\n'
+        'speed = 1.0\nalpha_deg = 5.0\n[solver]\ndt = 0.01\nt_end = 200.0\n')
+
+
+def _start(args, tmp_path):
+    return subprocess.Popen([sys.executable, "-m", "biofoil", *map(str, args)], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path: Path, timeout: float = 60.0) -> None:
+    deadline = time.time() + timeout
+    while time.time() < deadline and not path.exists():
+        time.sleep(0.1)
+
+
+@pytest.mark.parametrize("sig,code,name", [(signal.SIGINT, 130, "Ctrl-C"),
+                                           (signal.SIGTERM, 143, "SIGTERM")])
+def test_interrupted_run_keeps_what_it_computed(tmp_path, sig, code, name):
+    import xarray as xr
+
+    case = tmp_path / "long.toml"
+    case.write_text(LONG)
+    out = tmp_path / "o.nc"
+    p = _start(["run", case, "-o", out, "-v"], tmp_path)
+    time.sleep(6.0)              # well into the 20,000 steps (it compiles, then steps)
+    t0 = time.time()
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == code, err
+    assert time.time() - t0 < 10
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"interrupted: interrupted ({name}) after step "), last
+    assert "Traceback" not in err
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds.attrs["status"] == "interrupted"
+    assert 0 < ds.sizes["time"] < 20000
+
+
+def test_second_ctrl_c_exits_at_once(tmp_path):
+    code = """
+import os, signal, time
+from biofoil.apps import cli_output
+for sig, h in cli_output._signal_handlers().items():
+    signal.signal(sig, h)
+try:
+    os.kill(os.getpid(), signal.SIGINT); time.sleep(5)
+except KeyboardInterrupt:
+    print("first: KeyboardInterrupt", flush=True)
+try:
+    os.kill(os.getpid(), signal.SIGINT); time.sleep(5)
+except KeyboardInterrupt:
+    print("second caught: wrong", flush=True)
+print("still running: wrong", flush=True)
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 130
+    assert r.stdout.strip().splitlines() == ["first: KeyboardInterrupt"]
+
+
+def test_interrupted_sweep_writes_its_table_and_resumes(tmp_path):
+    """Ctrl-C during a pooled sweep: stops within seconds (queued cases cancelled, workers
+    gone), writes the table of the finished cases, exits 130; the same command resumes and
+    reuses them."""
+    out = tmp_path / "sw"
+    args = ["sweep", "--random", "8", "--seed", "4", "-o", out, "--workers", "2"]
+    p = _start(args, tmp_path)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "cases").glob("*.json"))) < 1:
+        time.sleep(0.1)
+    done_before = len(list((out / "cases").glob("*.json")))
+    assert done_before >= 1
+    t0 = time.time()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert time.time() - t0 < 15
+    assert err.strip().splitlines()[-1].startswith("interrupted:"), err
+    assert (out / "cases.csv").is_file()
+    finished = len(list((out / "cases").glob("*.json")))
+    st = json.loads(subprocess.run([sys.executable, "-m", "biofoil", "sweep", "--status", out],
+                                   capture_output=True, text=True).stdout)
+    assert st["done"] == finished and st["left"] > 0      # queued cases were not run
+    assert st["table_rows"] >= 1                          # the partial table holds the done
+    r = subprocess.run([sys.executable, "-m", "biofoil", *map(str, args), "-v"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"{finished} finished" in r.stderr or f"'done': {finished}" in r.stderr \
+        or f'"done": {finished}' in r.stderr, r.stderr[-2000:]
+
+
+def test_interrupted_navigate_keeps_the_partial_trajectory(tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "nav"
+    p = _start(["navigate", ROOT / "examples" / "case2_square.toml", "-o", out], tmp_path)
+    time.sleep(6.0)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert err.strip().splitlines()[-1].startswith("interrupted: interrupted (Ctrl-C)"), err
+    ds = xr.open_dataset(out / "trajectory.nc", engine="h5netcdf")
+    assert ds.attrs["status"] == "interrupted" and ds.sizes["time"] > 0

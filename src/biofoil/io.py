@@ -211,3 +211,24 @@ def summary(rec, status: str = "completed", message: str = "") -> dict:
                                                                        a["u"][-1]))),
                         "span": float(rec.span)})
     return out
+
+
+def strict(obj):
+    """``obj`` with every non-finite number replaced by None (JSON null) and NumPy scalars and
+    arrays made plain Python, so that it serialises as strict JSON (RFC 8259 has no NaN)."""
+    if isinstance(obj, dict):
+        return {k: strict(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple | np.ndarray):
+        return [strict(v) for v in obj]
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
+
+
+def json_text(obj, indent: int | None = None) -> str:
+    """Strict JSON of ``obj`` (:func:`strict`: a missing or non-finite number is null)."""
+    return json.dumps(strict(obj), indent=indent, allow_nan=False)

@@ -52,12 +52,23 @@ CASE_SECTIONS = ("body", "vehicle", "solver", "initial", "schedule", "output", "
                  "navigation")
 
 
-def check_writable(path: Path, directory: bool = False) -> None:
+SYSTEM_DIRS = (Path("/proc"), Path("/sys"), Path("/dev"))
+
+
+def check_writable(path: Path, directory: bool = False, inputs=()) -> None:
     """A ConfigError (exit 2) before any work when ``path`` cannot be written: as a file, or
     as a directory (created if missing) when ``directory``. Checks the nearest existing
-    ancestor: it must be a writable directory."""
+    ancestor: it must be a writable directory, not under /proc, /sys or /dev; and ``path``
+    must not be one of the command's ``inputs`` (nothing overwrites an input)."""
     import os
 
+    here = path.absolute().resolve()
+    for p in inputs:
+        if p is not None and Path(p).absolute().resolve() == here:
+            raise ConfigError(f"{path}: is an input of this command; choose another output")
+    if any(here == d or d in here.parents for d in SYSTEM_DIRS):
+        raise ConfigError(f"{path}: output under {here.parts[0]}{here.parts[1]} is not a "
+                          "place for results")
     if directory and path.exists() and not path.is_dir():
         raise ConfigError(f"{path}: exists and is not a directory")
     if not directory and path.is_dir():

@@ -14,7 +14,8 @@ from pathlib import Path
 import typer
 
 from .. import __version__
-from .cli_output import Out, check_writable, command, fail, run_app, write
+from ..io import json_text
+from .cli_output import Out, check_writable, command, fail, interrupted, run_app, write
 from .cli_output import setup as _setup  # noqa: F401 (tests route warnings through cli._setup)
 from .cli_pipeline import errormap, navigate, sweep, train, train_forward, tune
 
@@ -42,7 +43,7 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
     from ..config import ConfigError, FreeCase, load_case
     from ..io import record_dataset, summary, write_atomic_netcdf
     from ..sim.freeswim import make_vehicle, run_free
-    from ..sim.simulation import SimulationDiverged, make_flow, run_case
+    from ..sim.simulation import SimulationDiverged, SimulationInterrupted, make_flow, run_case
 
     try:
         case = load_case(case_file)
@@ -50,19 +51,21 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
         flow = make_vehicle(case) if free else make_flow(case)  # geometry errors surface now
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
-    check_writable(output)
+    check_writable(output, inputs=(case_file,))
     sv = case.solver
     out.detail(f"{case_file}: {'free-swimming vehicle' if free else 'prescribed motion'}, "
                f"{case.body.n_panels} panels, dt = {sv.dt:g} s, t_end = {sv.t_end:g} s "
                f"({round(sv.t_end / sv.dt)} steps)")
     out.config(case.model_dump(mode="json"))
-    status, message, code = "completed", "", 0
+    status, message, code, stop = "completed", "", 0, None
     t_sim = out.elapsed()
     try:
         rec = out.progress(lambda cb: run_free(case, progress=cb) if free else
                            run_case(case, progress=cb, flow=flow), f"run {case_file.name}")
     except SimulationDiverged as exc:
         rec, status, message, code = exc.record, "diverged", str(exc), 3
+    except SimulationInterrupted as exc:  # Ctrl-C or SIGTERM: keep what was computed
+        rec, status, message, stop = exc.record, "interrupted", str(exc), exc
     t_sim = out.elapsed() - t_sim
     write_atomic_netcdf(record_dataset(rec, case.model_dump(mode="json"), status, message),
                         output)
@@ -71,6 +74,8 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
     out.detail(f"summary: {json.dumps(summ)}")
     out.wrote(output)
     out.result(json_out, {**summ, "output": str(output)}, f"wrote {output}")
+    if stop is not None:
+        interrupted(stop, f"partial results written to {output}")
     if code:
         fail(f"{message} (partial results written to {output})", code)
 
@@ -111,9 +116,9 @@ def validate(out: Out, names: list[str] | None = typer.Argument(  # noqa: UP007 
 
         plots.mkdir(parents=True, exist_ok=True)
         files = validation_plots(results, plots)
-        out.wrote(*files, write(plots / "validation.json", json.dumps(report, indent=2)))
+        out.wrote(*files, write(plots / "validation.json", json_text(report, indent=2)))
     if json_out:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json_text(report, indent=2))
     else:
         for r in results:
             typer.echo(f"{'PASS' if r.passed else 'FAIL'}  {r.name}: {r.description}")
@@ -136,7 +141,7 @@ def plot(out: Out, netcdf: Path = typer.Argument(..., help="NetCDF written by `b
     if not netcdf.is_file():
         fail(f"{netcdf}: not a file")
     png = output or netcdf.with_suffix(".png")
-    check_writable(png)
+    check_writable(png, inputs=(netcdf,))
     try:  # a biofoil run file? (checked before anything is written)
         import xarray as xr
 
@@ -188,7 +193,7 @@ def bench(out: Out, json_out: bool = typer.Option(False, "--json", help="Print t
     for k, v in res.items():  # every measured figure, not only those against the targets
         if k not in ("vs_targets", "targets"):
             out.detail(f"{k}: {json.dumps(v)}")
-    text = json.dumps(res, indent=2)
+    text = json_text(res, indent=2)
     if output is not None:
         out.wrote(write(output, text))
     if json_out:

@@ -14,6 +14,8 @@ from pathlib import Path
 import typer
 from rich.markup import escape
 
+from ..io import json_text
+
 QUIET = typer.Option(False, "--quiet", "-q", help="Errors only: no progress, no warnings, "
                      "no informational lines (results and --json still print)")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Also detail on stderr: resolved "
@@ -58,7 +60,7 @@ class Out:
     def result(self, json_out: bool, obj, line: str, indent: int | None = None) -> None:
         """The result: ``obj`` as JSON on stdout with --json (--quiet too), else ``line``."""
         if json_out:
-            typer.echo(json.dumps(obj, indent=indent))
+            typer.echo(json_text(obj, indent=indent))
         else:
             self.info(line)
 
@@ -184,11 +186,50 @@ def write(path: Path, text: str) -> Path:
     return write_text_atomic(path, text)
 
 
-def check_writable(path: Path, directory: bool = False) -> None:
+def check_writable(path: Path, directory: bool = False, inputs=()) -> None:
     """:func:`biofoil.options.check_writable` (the options load when a command first needs them)."""
     from ..options import check_writable as check
 
-    check(path, directory)
+    check(path, directory, inputs)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, like Ctrl-C's KeyboardInterrupt."""
+
+    signum = 15
+
+
+def interrupt_code(exc: BaseException) -> int:
+    """The exit code of an interrupt: 143 for SIGTERM, 130 for Ctrl-C."""
+    return 143 if getattr(exc, "signum", 2) == 15 else 130
+
+
+def interrupted(exc: BaseException, kept: str) -> typing.NoReturn:
+    """One line on stderr saying what was interrupted and what was kept; exit 130 or 143."""
+    what = str(exc) if str(exc) else "interrupted"
+    typer.echo(f"interrupted: {one_line(what)}; {kept}", err=True)
+    raise typer.Exit(interrupt_code(exc))
+
+
+def _signal_handlers():
+    """SIGTERM raises :class:`Terminated`; the first Ctrl-C raises KeyboardInterrupt (the
+    command then stops its work and keeps what it finished), a second one exits at once."""
+    import os
+    import signal
+
+    presses = [0]
+
+    def on_int(signum, frame):
+        presses[0] += 1
+        if presses[0] > 1:
+            os.write(2, b"interrupted twice: exiting now\n")
+            os._exit(130)
+        raise KeyboardInterrupt
+
+    def on_term(signum, frame):
+        raise Terminated
+
+    return {signal.SIGINT: on_int, signal.SIGTERM: on_term}
 
 
 def run_app(app: typer.Typer, argv: list[str] | None = None) -> typing.NoReturn:
@@ -199,6 +240,13 @@ def run_app(app: typer.Typer, argv: list[str] | None = None) -> typing.NoReturn:
         from typer._click import exceptions as ce
     except ImportError:  # pragma: no cover
         from click import exceptions as ce
+    import signal
+    import threading
+
+    old = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig, handler in _signal_handlers().items():
+            old[sig] = signal.signal(sig, handler)
     try:
         rv = app(args=argv, standalone_mode=False, prog_name="biofoil")
     except getattr(ce, "NoArgsIsHelpError", ()) as exc:
@@ -215,7 +263,10 @@ def run_app(app: typer.Typer, argv: list[str] | None = None) -> typing.NoReturn:
             pass
         typer.echo(f"error: {msg} (see `{cmd} --help`)", err=True)
         sys.exit(exc.exit_code)
-    except typer.Abort:
-        typer.echo("aborted", err=True)
-        sys.exit(130)
+    except typer.Abort as exc:  # an interrupt no command caught (click turns it into Abort)
+        typer.echo("interrupted", err=True)
+        sys.exit(interrupt_code(exc.__cause__ or exc))
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
     sys.exit(rv if isinstance(rv, int) else 0)

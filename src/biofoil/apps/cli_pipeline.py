@@ -9,7 +9,8 @@ from pathlib import Path
 import typer
 
 from ..defaults import PAPER
-from .cli_output import Out, check_writable, command, fail, write
+from ..io import json_text
+from .cli_output import Out, check_writable, command, fail, interrupted, write
 
 
 @command
@@ -41,7 +42,7 @@ def sweep(out: Out,
     from ..studies import sweep as sw
 
     if status_dir is not None:
-        return typer.echo(json.dumps(sw.read_status(status_dir)))
+        return typer.echo(json_text(sw.read_status(status_dir)))
     o = SweepOptions.check(output=output, paper=paper, random=random, seed=seed,
                            max_deg=max_deg, workers=workers, dt=dt, dt2=dt2, dt1=dt1,
                            t_cmd0=t_cmd0, n_panels=n_panels, base=base)
@@ -62,9 +63,9 @@ def sweep(out: Out,
     except BrokenProcessPool:
         fail(f"a sweep worker died; finished cases are kept in {output}; re-run the same "
              "command to resume", 3)
-    except KeyboardInterrupt:
-        typer.echo(f"interrupted; finished cases are kept in {output}; re-run to resume", err=True)
-        raise typer.Exit(130) from None
+    except KeyboardInterrupt as exc:  # the table of the finished cases is written
+        interrupted(exc, f"finished cases are kept in {output} (cases.csv holds them); re-run "
+                         "the same command to resume")
     except (ValueError, ImportError) as exc:  # bad scheduler address, Dask not installed
         fail(exc)
     from .plotting import sweep_plot
@@ -77,7 +78,7 @@ def sweep(out: Out,
         out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
         out.detail(f"{output / 'cases'}: {len(list((output / 'cases').glob('*.json')))} case "
                    "files")
-    typer.echo(json.dumps(res) if out.quiet else f"sweep: {json.dumps(res)}; table in "
+    typer.echo(json_text(res) if out.quiet else f"sweep: {json_text(res)}; table in "
                f"{output / 'cases.csv'}, {output / 'cases.nc'}")
     if res["failed"]:
         raise typer.Exit(3)
@@ -100,7 +101,7 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
 
     from ..control.navigation import prepare_case
     from ..io import record_dataset, write_atomic_netcdf
-    from ..sim.simulation import SimulationDiverged
+    from ..sim.simulation import SimulationDiverged, SimulationInterrupted
     from .plotting import navigation_plots
 
     nc = prepare_case(case_file, controller, model)
@@ -116,9 +117,13 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
         warnings.simplefilter("always")
         try:
             res = out.progress(nc.run, f"navigate {case_file.name} (path fraction)")
-        except SimulationDiverged as exc:  # keep what was computed
+        except (SimulationDiverged, SimulationInterrupted) as exc:  # keep what was computed
+            stopped = isinstance(exc, SimulationInterrupted)
             write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
-                                               "diverged", str(exc)), traj)
+                                               "interrupted" if stopped else "diverged",
+                                               str(exc)), traj)
+            if stopped:
+                interrupted(exc, f"partial trajectory written to {traj}")
             fail(f"{exc} (partial trajectory written to {traj})", 3)
     for w in caught:
         out.warn(w.message)
@@ -129,7 +134,7 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json"), "completed",
                                        ""), traj)
     navigation_plots(res, case, output, title=case_file.stem)
-    write(output / "summary.json", json.dumps(summ, indent=1))
+    write(output / "summary.json", json_text(summ, indent=1))
     out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} controller calls")
     out.wrote(output)
     out.result(json_out, summ, f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
@@ -144,7 +149,7 @@ def train(out: Out, table: Path = typer.Argument(..., help="Sweep directory (or 
     """Train the paper's controller network on a sweep table (mirror-augmented)."""
     from ..control.network import train as fit_network
 
-    check_writable(output)
+    check_writable(output, inputs=(table, table / "cases.csv"))
     out.detail(f"training table {table}, seed {seed}")
     net, rep = fit_network(table, seed=seed)
     out.detail(f"{rep['training_rows']} rows (mirror-augmented), sha256 "
@@ -181,7 +186,7 @@ def train_forward(out: Out, sources: list[Path] = typer.Argument(  # noqa: B008 
     from ..control.network import ModelError
     from ..studies.training import build_table
 
-    check_writable(output)
+    check_writable(output, inputs=(*sources, table_out))
     if len(sources) == 1 and sources[0].is_file():
         table = sources[0]
     else:
@@ -189,7 +194,7 @@ def train_forward(out: Out, sources: list[Path] = typer.Argument(  # noqa: B008 
             if not (d / "sweep.json").is_file():
                 raise ModelError(f"{d}: not a sweep directory (no sweep.json)")
         table = table_out or output.with_suffix(".csv")
-        check_writable(table)
+        check_writable(table, inputs=(*sources, output))
         n = build_table(sources, table)
         out.detail(f"built {table}: {n} steps from {len(sources)} sweep(s)")
     model, rep = forward.train(table, seed=seed)
@@ -223,7 +228,7 @@ def tune(out: Out, controller: str = typer.Argument(..., help="los-pid | mpc"),
     start = load_gains(controller, defaults_only=True)
     if start_file is not None:
         start.update(load_gains(controller, start_file))
-    check_writable(output)
+    check_writable(output, inputs=(start_file,))
     out.detail(f"start {start}; training paths {[tp.name for tp in tuning.TRAINING_PATHS]}")
     doc = tuning.tune(controller, start, output, rounds, workers,
                       progress=lambda n, g, sc: out.info(f"evaluation {n}: score {sc:.5f} c "
@@ -266,10 +271,15 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
     out.detail(f"{len(runs)} runs: controllers {ctrls}, R/c {o.radii}, V/c {o.speeds}, length "
                f"{length_c:g} c, dt {dt:g} s, paper cases {o.paper_cases}; model "
                f"{model or 'shipped'}, forward model {forward_model or 'shipped'}; on {where}")
-    rows = out.progress(lambda cb: em.run_errormap(runs, output, workers, scheduler,
-                                                   str(model) if model else None, cb,
-                                                   str(forward_model) if forward_model
-                                                   else None), "errormap runs", every_case=True)
+    try:
+        rows = out.progress(lambda cb: em.run_errormap(runs, output, workers, scheduler,
+                                                       str(model) if model else None, cb,
+                                                       str(forward_model) if forward_model
+                                                       else None), "errormap runs",
+                            every_case=True)
+    except KeyboardInterrupt as exc:  # the tables of the finished runs are written
+        interrupted(exc, f"finished runs are kept in {output} (errormap.csv holds them); "
+                         "re-run the same command to resume")
     errormap_plots([r for r in rows if "case" not in r], output)
     if len(ctrls) > 1:
         em.write_comparison(rows, output)
@@ -281,3 +291,7 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
             out.detail(f"{r['controller']} {where}: {r.get('status')}: {r.get('error', '')}")
     out.wrote(*sorted(f for f in output.iterdir() if f.is_file()))
     out.info(f"wrote {output / ('comparison.md' if len(ctrls) > 1 else 'errormap.csv')}")
+    failed = [r for r in rows if r.get("status") != "ok"]
+    if failed:  # the finished runs are kept; a re-run retries only the failed ones
+        fail(f"{len(failed)} of {len(rows)} error-map runs failed (first: "
+             f"{failed[0].get('error', '')}); the others are written to {output}", 3)

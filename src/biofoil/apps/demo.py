@@ -5,7 +5,6 @@ the NetCDF and the summary JSON, and an index.html that shows them together."""
 from __future__ import annotations
 
 import html
-import json
 import time
 import warnings
 from pathlib import Path
@@ -13,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..defaults import PAPER
+from ..io import json_text
 
 ANIMATION_FRAMES = 80
 SNAPSHOT_EVERY_S = 0.4   # body and wake snapshots [s]
@@ -40,7 +40,7 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     val = run_validation(["cylinder", "plunge", "kelvin"], quick=True)
     validation_plots(val, out)
     vrep = [r.to_dict() for r in val]
-    (out / "validation.json").write_text(json.dumps(vrep, indent=1))
+    (out / "validation.json").write_text(json_text(vrep, indent=1))
 
     t_val = time.perf_counter() - t_start
     note("square navigation", 0.1)
@@ -60,7 +60,7 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     summ = res.summary(case.body.chord)
     write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json")),
                         out / "navigation.nc")
-    (out / "summary.json").write_text(json.dumps(summ, indent=1))
+    (out / "summary.json").write_text(json_text(summ, indent=1))
     navigation_plots(res, case, out, title="paper case 2: square, shipped network")
     note("wake snapshot and animation", 0.9)
     wake_snapshot(res, case, out / "wake.png")

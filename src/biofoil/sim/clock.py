@@ -45,6 +45,16 @@ class SimulationDiverged(RuntimeError):
         self.step, self.t, self.cause, self.record = step, t, cause, record
 
 
+class SimulationInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C (SIGINT) or SIGTERM: the steps done, the time reached, the
+    partial record and the signal (``signum``)."""
+
+    def __init__(self, step: int, t: float, record, signum: int = 2):
+        name = "SIGTERM" if signum == 15 else "Ctrl-C"
+        super().__init__(f"interrupted ({name}) after step {step} (t = {t:.6g} s)")
+        self.step, self.t, self.record, self.signum = step, t, record, signum
+
+
 @dataclass
 class StepOutput:
     """What one step produced. ``instant`` is the solved flow at time ``t`` (a
@@ -113,6 +123,15 @@ class Simulation:
         model = self.model
         n_run = self.n_steps - model.k if n is None else int(n)
         self.stop_reason = ""
+        try:
+            return self._run(model, n_run)
+        except SimulationInterrupted:
+            raise
+        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what was computed
+            raise SimulationInterrupted(model.k, model.k * getattr(model, "dt", 0.0),
+                                        self._partial(), getattr(exc, "signum", 2)) from None
+
+    def _run(self, model, n_run: int) -> str:
         for i in range(n_run):
             for hook in self.before:
                 hook(self)

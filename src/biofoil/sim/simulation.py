@@ -13,11 +13,12 @@ import numpy as np
 from ..body import kinematics as kin
 from ..body.geometry import check_non_lifting, make_contour
 from ..config import Case
-from .clock import Simulation, SimulationDiverged, StepOutput
+from .clock import Simulation, SimulationDiverged, SimulationInterrupted, StepOutput
 from .model import UnsteadyFlow
 from .record import FlowRecorder, Record
 
-__all__ = ["PrescribedBody", "Record", "SimulationDiverged", "make_flow", "make_motion",
+__all__ = ["PrescribedBody", "Record", "SimulationDiverged", "SimulationInterrupted",
+           "make_flow", "make_motion",
            "nonfinite", "reference_c", "run_case"]
 
 

@@ -88,11 +88,14 @@ def remove_stale(folder: str | Path) -> None:
 _READY = False  # this process is a pool worker set up by init_worker
 
 
-def init_worker(ignore_sigint: bool = True) -> None:
+def init_worker(ignore_sigint: bool = True, parent: int | None = None) -> None:
     """Set up a worker: single-threaded compiled kernels (two pools of threads on two cores
     run slower than one) and single-threaded BLAS (its idle threads spin against the other
-    workers); ``ignore_sigint`` leaves Ctrl-C to the parent (local pool workers)."""
+    workers); ``ignore_sigint`` leaves Ctrl-C to the parent (local pool workers), whose
+    process id ``parent`` the worker watches (:func:`watch_parent`)."""
     global _READY
+    if ignore_sigint:
+        watch_parent(parent)   # first: the imports below take a while
     import numba
 
     numba.set_num_threads(1)
@@ -105,6 +108,28 @@ def init_worker(ignore_sigint: bool = True) -> None:
     if ignore_sigint:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         _READY = True
+
+
+def watch_parent(parent: int | None = None, period_s: float = 0.5) -> None:
+    """Exit this (worker) process when its parent (process id ``parent``, given by the
+    parent itself: a worker that starts after its parent died must not mistake its new
+    parent for it; default: the current one) dies, even by SIGKILL, which the parent cannot
+    pass on: a daemon thread sees the parent id change (the orphan is re-parented) and ends
+    the process within ``period_s``. No worker outlives its parent."""
+    import threading
+    import time
+
+    parent = os.getppid() if parent is None else parent
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(period_s)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="biofoil-parent-watch", daemon=True).start()
 
 
 def _call(fn: Callable, args: tuple, path: str | None, where: str = ""):
@@ -150,7 +175,7 @@ def process_pool(workers: int):
     from concurrent.futures import ProcessPoolExecutor
 
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                             initializer=init_worker)
+                             initializer=init_worker, initargs=(True, os.getpid()))
     # the children that were there before: stop_pool leaves them alone
     ex.biofoil_preexisting = {c.pid for c in mp.active_children()}
     return ex

@@ -11,7 +11,6 @@ and :func:`write_comparison` writes the side-by-side table (``comparison.csv``, 
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 
 from ..control.navigation import arc_points
 from ..defaults import PAPER
+from ..io import json_text
 from . import batch
 
 RADII = (2, 4, 8, 16, 32)
@@ -238,7 +238,18 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
                 and rec.get("controller_sha256") == want[path])
 
     jobs = [batch.Job((r, model, forward_model), rdir / f"{r.run_id}.json") for r in runs]
-    batch.run_batch(run_record, jobs, workers, scheduler, progress, finished=finished)
+    try:
+        batch.run_batch(run_record, jobs, workers, scheduler, progress, finished=finished)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the tables of what finished, then stop
+        write_rows(runs, out_dir)
+        raise
+    return write_rows(runs, out_dir)
+
+
+def write_rows(runs: list[ArcRun | CaseRun], out_dir: Path) -> list[dict]:
+    """Write errormap.csv/.json (the arcs) and paper_cases.csv/.json (the cases) from the run
+    files there are (an unflown run has status "missing"); returns one row per run."""
+    rdir = Path(out_dir) / "runs"
     rows = []
     for r in runs:
         rec = read_run_file(rdir / f"{r.run_id}.json") or {"status": "missing"}
@@ -271,7 +282,7 @@ def _write_tables(out_dir: Path, rows: list[dict], stem: str, cols: list[str]) -
 
     write_csv_atomic(out_dir / f"{stem}.csv", cols, rows, extrasaction="ignore")
     write_text_atomic(out_dir / f"{stem}.json",
-                      json.dumps([{k: r[k] for k in cols} for r in rows], indent=1))
+                      json_text([{k: r[k] for k in cols} for r in rows], indent=1))
 
 
 def _label(r: dict) -> str:
@@ -351,7 +362,7 @@ def write_comparison(rows: list[dict], out_dir: Path) -> list[Path]:
         row["best"] = e["best"] or ""
         flat.append(row)
     files.append(write_csv_atomic(out_dir / "comparison.csv", cols, flat))
-    files.append(write_text_atomic(out_dir / "comparison.json", json.dumps(comp, indent=1)))
+    files.append(write_text_atomic(out_dir / "comparison.json", json_text(comp, indent=1)))
     files.append(write_text_atomic(out_dir / "comparison.md", comparison_markdown(comp)))
     files.append(comparison_plot(comp, out_dir / "comparison.png"))
     return files

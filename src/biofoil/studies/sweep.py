@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..defaults import PAPER
+from ..io import json_text
 from . import batch
 
 FORMAT = 1  # case-file format version
@@ -339,14 +340,18 @@ def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: in
     else:
         _write_json_atomic(meta_path, meta)
     jobs = [batch.Job((spec, c), case_path(out_dir, cid)) for cid, c in p.canonical.items()]
-    batch.run_batch(case_record, jobs, workers, scheduler, progress, finished=_finished)
+    try:
+        batch.run_batch(case_record, jobs, workers, scheduler, progress, finished=_finished)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the table of what finished, then stop
+        build_table(out_dir, p, spec, provenance or {})
+        raise
     return build_table(out_dir, p, spec, provenance or {})
 
 
 def _write_json_atomic(path: Path, obj) -> None:
     from ..io import write_text_atomic
 
-    write_text_atomic(path, json.dumps(obj, indent=1), suffix=".json")
+    write_text_atomic(path, json_text(obj, indent=1), suffix=".json")
 
 
 COLUMNS = ["case_id", "theta_te_prev_deg", "theta_te_deg", "theta_te_next_deg", "speed",

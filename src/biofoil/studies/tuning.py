@@ -16,7 +16,6 @@ writes the gains file that is shipped as ``biofoil/data/los_pid.json``.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..defaults import PAPER
+from ..io import json_text
 from . import batch
 
 C = PAPER.chord
@@ -143,7 +143,7 @@ def tune(controller: str, start: dict, out: str | Path, rounds: int = 2, workers
            "biofoil_version": __version__, "git_hash": git_hash()}
 
     def save():
-        write_text_atomic(out, json.dumps(doc, indent=1), suffix=".json")
+        write_text_atomic(out, json_text(doc, indent=1), suffix=".json")
 
     ctx = batch.process_pool(workers) if workers > 1 else nullcontext()
     with ctx as pool:
