@@ -15,6 +15,7 @@ from biofoil.control import controllers as ctl
 from biofoil.control import forward
 from biofoil.control.navigation import ControllerError, Path2D, arc_points, navigate
 from biofoil.studies import errormap as em
+from biofoil.studies.comparison import write_comparison
 
 C = 0.612
 ROOT = Path(__file__).resolve().parents[1]
@@ -350,7 +351,7 @@ def test_comparison_table_and_checks(tmp_path):
         rows.append({"controller": c, "case": "case2_square", "rms_error_c": scale * 0.04,
                      "max_error_c": scale * 0.1, "completed": True, "status": "ok"})
     rows[-1]["rms_error_c"] = 0.05   # mpc worse than paper-nn on the square
-    files = em.write_comparison(rows, tmp_path)
+    files = write_comparison(rows, tmp_path)
     comp = json.loads((tmp_path / "comparison.json").read_text())
     assert comp["controllers"] == ["paper-nn", "los-pid", "mpc"]
     e4 = next(e for e in comp["entries"] if e["test"] == "arc R/c=4 V/c=1.2")

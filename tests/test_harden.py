@@ -254,3 +254,45 @@ def test_interrupted_navigate_keeps_the_partial_trajectory(tmp_path):
     assert err.strip().splitlines()[-1].startswith("interrupted: interrupted (Ctrl-C)"), err
     ds = xr.open_dataset(out / "trajectory.nc", engine="h5netcdf")
     assert ds.attrs["status"] == "interrupted" and ds.sizes["time"] > 0
+
+
+def test_errormap_reuses_a_result_only_if_everything_that_made_it_is_the_same(tmp_path):
+    out = tmp_path / "em"
+    base = ["errormap", "-o", out, "--radii", "8", "--speeds", "2.2", "--workers", "0"]
+
+    def rms(extra):
+        p = biofoil(*base, *extra, cwd=tmp_path)
+        assert p.returncode == 0, p.stderr
+        row = strict_loads((out / "errormap.json").read_text())[0]
+        return row["rms_error_c"], p.stdout
+
+    r2, first = rms(["--length-c", "2"])
+    assert "reusing" not in first
+    r2b, again = rms(["--length-c", "2"])
+    assert r2b == r2 and "reusing 1 of 1 finished runs" in again
+    r3, other = rms(["--length-c", "3"])       # another arc length: flown again
+    assert "reusing" not in other and r3 != r2
+    p = biofoil(*base[:4], "8,8.0000001", *base[5:], "--length-c", "2", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert len(strict_loads((out / "errormap.json").read_text())) == 2
+    assert len(list((out / "runs").glob("*R8*.json"))) == 2
+
+
+def test_sweep_reruns_a_case_made_by_anything_else(tmp_path):
+    out = tmp_path / "sw"
+    args = ["sweep", "--random", "1", "--seed", "2", "-o", out, "--workers", "0", "-q"]
+    p = biofoil(*args, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert strict_loads(p.stdout)["reused"] == 0
+    again = biofoil(*args, cwd=tmp_path)
+    assert strict_loads(again.stdout)["reused"] == 1
+    f = next((out / "cases").glob("*.json"))
+    d = json.loads(f.read_text())
+    d["record"]["key"]["biofoil_version"] = "0.0.1"     # made by another version
+    from biofoil.studies.batch import checksum
+
+    d["sha256"] = checksum(d["record"])
+    f.write_text(json.dumps(d))
+    third = biofoil(*args, cwd=tmp_path)
+    assert strict_loads(third.stdout)["reused"] == 0
+    assert json.loads(f.read_text())["record"]["key"]["biofoil_version"] != "0.0.1"

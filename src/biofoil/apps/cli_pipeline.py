@@ -259,6 +259,7 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
     from ..options import ErrormapOptions
     from ..studies import errormap as em
+    from ..studies.comparison import write_comparison
     from .plotting import errormap_plots
 
     o = ErrormapOptions.check(radii=radii, speeds=speeds, controllers=controllers,
@@ -271,6 +272,10 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
     out.detail(f"{len(runs)} runs: controllers {ctrls}, R/c {o.radii}, V/c {o.speeds}, length "
                f"{length_c:g} c, dt {dt:g} s, paper cases {o.paper_cases}; model "
                f"{model or 'shipped'}, forward model {forward_model or 'shipped'}; on {where}")
+    n_reused = em.reusable(runs, output, str(model) if model else None,
+                           str(forward_model) if forward_model else None)
+    if n_reused:
+        out.info(f"reusing {n_reused} of {len(runs)} finished runs in {output}")
     try:
         rows = out.progress(lambda cb: em.run_errormap(runs, output, workers, scheduler,
                                                        str(model) if model else None, cb,
@@ -282,7 +287,7 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
                          "re-run the same command to resume")
     errormap_plots([r for r in rows if "case" not in r], output)
     if len(ctrls) > 1:
-        em.write_comparison(rows, output)
+        write_comparison(rows, output)
     for r in rows:
         where = (r["case"] if "case" in r else f"R/c={r['radius_c']:g} V/c={r['speed_c']:g}")
         out.info(f"{r['controller']} {where}: rms {r['rms_error_c']:.4f} c, max "

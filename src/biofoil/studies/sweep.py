@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from ..defaults import PAPER
 from ..io import json_text
 from . import batch
@@ -128,7 +129,6 @@ def setup(o) -> tuple[SweepSpec, list[CaseSpec]]:
 
 def provenance(o) -> dict:
     """The command line and version that made a sweep (kept in sweep.json and cases.nc)."""
-    from .. import __version__
 
     return {"command": "biofoil sweep " + ("--paper" if o.paper else f"--random {o.random} "
                                              f"--seed {o.seed}"), "biofoil_version": __version__}
@@ -240,16 +240,33 @@ def read_case_file(path: Path) -> dict | None:
 def case_record(spec: SweepSpec, case: CaseSpec) -> dict:
     """The record of one canonical case, a failing case recorded as failed (the batch's job)."""
     try:
-        return simulate(spec, case)
+        rec = simulate(spec, case)
     except Exception as exc:  # a failing case is recorded, the others go on
-        return {"format": FORMAT, "case_id": case.case_id, "case": asdict(case),
-                "status": "failed", "error": f"{exc.__class__.__name__}: {exc}",
-                "mirrored_from": ""}
+        rec = {"format": FORMAT, "case_id": case.case_id, "case": asdict(case),
+               "status": "failed", "error": f"{exc.__class__.__name__}: {exc}",
+               "mirrored_from": ""}
+    rec["key"] = case_key(spec, case)
+    return rec
 
 
-def _finished(path: Path) -> bool:
-    rec = read_case_file(path)
-    return rec is not None and rec["status"] == "ok"
+def case_key(spec: SweepSpec, case: CaseSpec) -> dict:
+    """Everything that makes a case's record: the sweep's spec (its base case file's tables
+    included), the case and the biofoil version. A record with another key is run again."""
+    return json.loads(json_text({"spec": spec.key(), "case": asdict(case),
+                                 "biofoil_version": __version__}))
+
+
+def finished_test(spec: SweepSpec, p: Plan):
+    """The test of a case file that may be reused: status ok and made from the same key."""
+    keys = {case_path(Path(), cid).name: case_key(spec, c) for cid, c in p.canonical.items()}
+
+    def finished(path: Path) -> bool:
+        rec = read_case_file(path)
+        return (rec is not None and rec["status"] == "ok"
+                and rec.get("key") == keys.get(Path(path).name))
+
+    return finished
+
 
 
 @dataclass
@@ -340,12 +357,14 @@ def run_sweep(cases: list[CaseSpec], spec: SweepSpec, out_dir: Path, workers: in
     else:
         _write_json_atomic(meta_path, meta)
     jobs = [batch.Job((spec, c), case_path(out_dir, cid)) for cid, c in p.canonical.items()]
+    finished = finished_test(spec, p)
+    reused = sum(finished(case_path(out_dir, cid)) for cid in p.canonical)
     try:
-        batch.run_batch(case_record, jobs, workers, scheduler, progress, finished=_finished)
+        batch.run_batch(case_record, jobs, workers, scheduler, progress, finished=finished)
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the table of what finished, then stop
         build_table(out_dir, p, spec, provenance or {})
         raise
-    return build_table(out_dir, p, spec, provenance or {})
+    return {**build_table(out_dir, p, spec, provenance or {}), "reused": reused}
 
 
 def _write_json_atomic(path: Path, obj) -> None:
@@ -402,7 +421,6 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
                        {"units": units[col], "long_name": longs.get(col, col)})
         else:
             ds[col] = ("case", np.asarray(vals, dtype=str), {"long_name": col})
-    from .. import __version__
     from ..io import git_hash
 
     ds.attrs.update({"title": "biofoil training sweep", "spec": json.dumps(spec.key()),
