@@ -296,3 +296,23 @@ def test_sweep_reruns_a_case_made_by_anything_else(tmp_path):
     third = biofoil(*args, cwd=tmp_path)
     assert strict_loads(third.stdout)["reused"] == 0
     assert json.loads(f.read_text())["record"]["key"]["biofoil_version"] != "0.0.1"
+
+
+@pytest.mark.parametrize("initial,needle", [
+    ("x = 0.0\ny = 30.0", "initial: the vehicle starts 49.0 c from the path"),
+    ("x = -6.0\ny = 0.0", "initial: the vehicle starts at the end of the path")])
+def test_navigation_from_a_start_it_cannot_fly_is_refused(tmp_path, initial, needle):
+    case = tmp_path / "nav.toml"
+    case.write_text(f"[waypoints]\npoints = [[0.0, 0.0], [-5.0, 0.0]]\n[initial]\n{initial}\n")
+    p = biofoil("navigate", case, "-o", tmp_path / "out", cwd=tmp_path)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], lines
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_refuses_a_navigation_case_and_names_navigate(tmp_path):
+    p = biofoil("run", ROOT / "examples" / "case2_square.toml", "-o", tmp_path / "o.nc")
+    assert p.returncode == 2
+    assert "biofoil navigate" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o.nc").exists()

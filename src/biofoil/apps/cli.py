@@ -40,13 +40,16 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
         output: Path = typer.Option(..., "-o", "--output", help="NetCDF file to write"),
         json_out: bool = typer.Option(False, "--json", help="Print a one-object summary")):
     """Run a case file and write its NetCDF time history."""
-    from ..config import ConfigError, FreeCase, load_case
+    from ..config import ConfigError, FreeCase, NavCase, load_case
     from ..io import record_dataset, summary, write_atomic_netcdf
     from ..sim.freeswim import make_vehicle, run_free
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted, make_flow, run_case
 
     try:
         case = load_case(case_file)
+        if isinstance(case, NavCase):
+            raise ConfigError(f"{case_file}: waypoints: a navigation case; fly it with "
+                              f"`biofoil navigate {case_file} -o DIR`")
         free = isinstance(case, FreeCase)
         flow = make_vehicle(case) if free else make_flow(case)  # geometry errors surface now
     except ValueError as exc:

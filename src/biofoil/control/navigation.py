@@ -28,7 +28,25 @@ DT2 = PAPER.dt2  # Delta_T2 of the training data [s]
 
 
 class PathError(ValueError):
-    """Waypoints that cannot make a path."""
+    """Waypoints that cannot make a path, or a start the vehicle cannot fly it from."""
+
+
+MAX_START_OFFSET_C = 10.0
+"""The farthest [chords] the vehicle may start from the path: a start farther away is refused
+(the controllers steer onto a path from nearby; they are not a homing law)."""
+
+
+def check_start(path: Path2D, x: np.ndarray, chord: float) -> None:
+    """A PathError (one line naming ``initial``) unless the vehicle at ``x`` [m] can fly the
+    path: not at or past its end, and within MAX_START_OFFSET_C chords of it."""
+    s, d = path.project(np.asarray(x, dtype=float))
+    end = float(np.hypot(*(np.asarray(x) - path.point(path.length))))
+    if s >= path.length - 0.5 * chord and end < max(abs(d), 0.5 * chord) + 1e-12:
+        raise PathError(f"initial: the vehicle starts at the end of the path ({end / chord:.2f}"
+                        " c from its last waypoint); start it before the end")
+    if abs(d) > MAX_START_OFFSET_C * chord:
+        raise PathError(f"initial: the vehicle starts {abs(d) / chord:.1f} c from the path, "
+                        f"more than {MAX_START_OFFSET_C:g} c; start it near the path")
 
 
 class ControllerError(ValueError):
@@ -177,6 +195,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     lag = max(1, int(round(DT2 / dt)))
     n_max = int(round(max_time_s / dt))
     controller.reset()
+    check_start(path, np.array([sw.state.x, sw.state.y]), c)
     recorders = sw.recorders(every=1)
     res = NavResult(recorders[0].result(), path)
     hist_theta, hist_te = [sw.state.theta], [sw.theta_te()]
