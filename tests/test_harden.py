@@ -316,3 +316,54 @@ def test_run_refuses_a_navigation_case_and_names_navigate(tmp_path):
     assert p.returncode == 2
     assert "biofoil navigate" in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o.nc").exists()
+
+
+def test_a_record_cut_mid_step_is_trimmed_to_whole_steps():
+    from biofoil.sim.record import Record
+
+    rec = Record(1.0, 1.0, 1000.0, 0.25)
+    for k in range(3):
+        for name in ("time", "x", "y"):
+            getattr(rec, name).append(float(k))
+    rec.time.append(3.0)                      # an interrupt after the first append of step 4
+    rec.trim()
+    assert len(rec.time) == len(rec.x) == len(rec.y) == 3
+
+
+def test_an_interrupt_no_command_keeps_is_one_line_and_143(tmp_path):
+    p = _start(["validate"], tmp_path)
+    time.sleep(4.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143, err
+    lines = err.strip().splitlines()
+    last = lines[-1]
+    assert last.startswith("interrupted: ") and "SIGTERM" in last, lines
+    assert "validate stopped before it finished" in last, lines
+    assert "Traceback" not in err
+
+
+def test_tables_never_hold_a_stale_run(tmp_path):
+    from biofoil.studies import errormap as em
+
+    out = tmp_path / "em"
+    p = biofoil("errormap", "-o", out, "--radii", "8", "--speeds", "2.2", "--length-c", "2",
+                "--workers", "0", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    now = [em.ArcRun(8, 2.2, length_c=2.0)]
+    assert em.write_rows(now, out, em.current_test(now, out))[0]["status"] == "ok"
+    other = [em.ArcRun(8, 2.2, length_c=3.0)]        # same file name, other arc
+    row = em.write_rows(other, out, em.current_test(other, out))[0]
+    assert row["status"] == "missing" and row["rms_error_c"] != row["rms_error_c"]  # NaN
+
+
+def test_a_start_on_a_closed_path_near_its_first_waypoint_flies():
+    import numpy as np
+
+    from biofoil.control.navigation import Path2D, PathError, check_start
+
+    square = Path2D([[0.0, 0.0], [-4.896, 0.0], [-4.896, 4.896], [0.0, 4.896], [0.0, 0.0]])
+    for x in ([0.0, 0.0], [0.1, 0.0], [0.0, 0.3], [0.05, 0.05]):
+        check_start(square, np.array(x), 0.612)
+    with pytest.raises(PathError, match="at the end"):
+        check_start(Path2D([[0.0, 0.0], [-5.0, 0.0]]), np.array([-5.0, 0.0]), 0.612)

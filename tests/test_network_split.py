@@ -38,3 +38,16 @@ def test_train_reports_a_split_by_case():
     assert rep["heldout_rms_deg"] == rep["chosen_held_out"]["rms_deg"]
     assert rep["chosen_held_out"]["n"] == len(held)
     assert rep["heldout_rms_deg"] < 1.0           # the paper: "better than 1 deg"
+
+
+def test_no_held_out_row_has_its_mirror_image_in_training():
+    """By value, from cases.csv itself (not through the grouping): the negated feature and
+    target vector of every held-out case is not a training case."""
+    _, rep = network.train(TABLE)
+    cols = [*network.FEATURES, network.TARGET]
+    with TABLE.open(newline="") as fh:
+        vec = {r["case_id"]: np.round([float(r[k]) for k in cols], 9)
+               for r in csv.DictReader(fh)}
+    train = {tuple(vec[c]) for c in rep["train_cases"]}
+    for c in rep["heldout_cases"]:
+        assert tuple(-vec[c] + 0.0) not in train, c

@@ -33,12 +33,27 @@ class _Strict(BaseModel):
         # lax mode would read `dt = true` as 1.0: a boolean is only valid for boolean keys;
         # elsewhere it is swapped for a marker that fails the key's own type check
         if isinstance(data, dict):
+            data = {k: _plain(v) for k, v in data.items()}
             for k, v in data.items():
                 f = cls.model_fields.get(k)
                 if isinstance(v, bool) and f is not None and f.annotation not in (bool,
                                                                                   bool | None):
                     data = {**data, k: _TomlBool(v)}
         return data
+
+
+def _plain(v):
+    """Python-API values as TOML gives them (strict mode would refuse the others): tuples and
+    arrays as lists, NumPy scalars as Python numbers, paths as strings."""
+    import pathlib
+
+    if isinstance(v, tuple | list) or type(v).__name__ == "ndarray":
+        return [_plain(x) for x in v]
+    if hasattr(v, "item") and type(v).__module__ == "numpy":
+        return v.item()
+    if isinstance(v, pathlib.PurePath):
+        return str(v)
+    return v
 
 
 class _TomlBool:

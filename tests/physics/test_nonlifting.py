@@ -68,3 +68,17 @@ def test_cli_refuses_it_in_one_line_and_writes_nothing(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: body.lifting: false needs"), lines
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"]
+
+
+@pytest.mark.parametrize("n", [40, 200, 400])
+def test_sharp_dat_edge_is_refused_at_any_panel_count(n):
+    """The .dat is measured as given: resampling it with a spline rounds its trailing edge
+    (91 deg at 200 panels, 152 at 400), which must not let it through."""
+    from pathlib import Path
+
+    dat = Path(__file__).resolve().parents[2] / "examples" / "selig_naca0012.dat"
+    case = parse_case({"body": {"shape": str(dat), "n_panels": n, "lifting": False},
+                       "motion": {"kind": "surge", "speed": 1.0},
+                       "solver": {"dt": 0.01, "t_end": 0.05}})
+    with pytest.raises(GeometryError, match=r"^body\.lifting"):
+        make_flow(case)

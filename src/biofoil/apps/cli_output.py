@@ -163,6 +163,9 @@ def command(fn):
         out = setup(quiet, verbose)
         try:
             return fn(out, *args, **kw)
+        except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM where no command keeps a part
+            interrupted(exc, f"{fn.__name__.replace('_', '-')} stopped before it finished; "
+                             "its outputs are written only when complete")
         except ValueError as exc:  # the ones that mean bad input (one-line messages)
             from ..body.geometry import GeometryError
             from ..config import ConfigError
@@ -206,7 +209,7 @@ def interrupt_code(exc: BaseException) -> int:
 
 def interrupted(exc: BaseException, kept: str) -> typing.NoReturn:
     """One line on stderr saying what was interrupted and what was kept; exit 130 or 143."""
-    what = str(exc) if str(exc) else "interrupted"
+    what = str(exc) or ("by SIGTERM" if interrupt_code(exc) == 143 else "by Ctrl-C")
     typer.echo(f"interrupted: {one_line(what)}; {kept}", err=True)
     raise typer.Exit(interrupt_code(exc))
 

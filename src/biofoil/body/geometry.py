@@ -317,10 +317,20 @@ def trailing_edge_angle(contour: np.ndarray) -> float:
     return float(np.arccos(np.clip(a @ b / (np.hypot(*a) * np.hypot(*b)), -1.0, 1.0)))
 
 
+def source_contour(shape: str, n_panels: int, chord: float) -> np.ndarray:
+    """The contour a case-file ``shape`` describes before any resampling: a .dat file's own
+    points (a spline resampling rounds its trailing edge off), else :func:`make_contour`."""
+    s = shape.strip()
+    if s.lower() != "cylinder" and not re.fullmatch(r"(?i)naca\s*(\d{4})", s):
+        return dat_contour(s, chord)
+    return make_contour(shape, n_panels, chord)
+
+
 def check_non_lifting(contour: np.ndarray, lifting: bool, key: str = "body.lifting") -> None:
     """Refuse non-lifting flow round a sharp trailing edge (a GeometryError naming ``key``):
-    without the Kutta condition the flow turns round the edge with a velocity that diverges
-    as the panels shrink. Smooth bodies (cylinder, ellipse) keep it."""
+    without the Kutta condition the flow turns round the edge with a velocity that in
+    general diverges as the panels shrink. Smooth bodies (cylinder, ellipse) keep it.
+    ``contour`` is the body as described (:func:`source_contour`), not a resampling of it."""
     if lifting:
         return
     deg = float(np.degrees(trailing_edge_angle(contour)))

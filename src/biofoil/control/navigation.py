@@ -41,7 +41,10 @@ def check_start(path: Path2D, x: np.ndarray, chord: float) -> None:
     path: not at or past its end, and within MAX_START_OFFSET_C chords of it."""
     s, d = path.project(np.asarray(x, dtype=float))
     end = float(np.hypot(*(np.asarray(x) - path.point(path.length))))
-    if s >= path.length - 0.5 * chord and end < max(abs(d), 0.5 * chord) + 1e-12:
+    start = float(np.hypot(*(np.asarray(x) - path.point(0.0))))
+    # at the end, and nearer the end than the start (a closed path's start is its end too)
+    if (s >= path.length - 0.5 * chord and end < max(abs(d), 0.5 * chord) + 1e-12
+            and end < start - 0.01 * chord):
         raise PathError(f"initial: the vehicle starts at the end of the path ({end / chord:.2f}"
                         " c from its last waypoint); start it before the end")
     if abs(d) > MAX_START_OFFSET_C * chord:

@@ -74,6 +74,14 @@ class Record:
         self.panel_x.append(r.panels.mid[:, 0].copy())
         self.panel_y.append(r.panels.mid[:, 1].copy())
 
+    def trim(self) -> None:
+        """Cut every history to the length of the shortest (an interrupt can land between
+        the appends of one step): the record then holds whole steps only."""
+        hists = [v for k, v in self.__dict__.items() if isinstance(v, list) and k != "snapshots"]
+        n = min((len(v) for v in hists if v), default=0)
+        for v in hists:
+            del v[n:]
+
     def arrays(self) -> dict[str, np.ndarray]:
         out = {}
         for k, v in self.__dict__.items():
@@ -123,6 +131,7 @@ class FlowRecorder(Recorder):
 
     def finish(self) -> Record:
         rec, flow = self.rec, self.flow
+        rec.trim()
         rec.final_wake = wake_array(flow.wake)
         rec.vortices_moved = flow.vortices_moved
         rec.vortices_merged = flow.vortices_merged

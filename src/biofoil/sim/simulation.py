@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..body import kinematics as kin
-from ..body.geometry import check_non_lifting, make_contour
+from ..body.geometry import check_non_lifting, make_contour, source_contour
 from ..config import Case
 from .clock import Simulation, SimulationDiverged, SimulationInterrupted, StepOutput
 from .model import UnsteadyFlow
@@ -54,7 +54,8 @@ def make_flow(case: Case, backend: str | None = None) -> UnsteadyFlow:
     b, s = case.body, case.solver
     c = b.chord
     contour = make_contour(b.shape, b.n_panels, b.chord)
-    check_non_lifting(contour, b.is_lifting)
+    if not b.is_lifting:
+        check_non_lifting(source_contour(b.shape, b.n_panels, b.chord), False)
     ref_c = reference_c(case)
     return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
                         lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,

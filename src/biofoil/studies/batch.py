@@ -95,7 +95,8 @@ def init_worker(ignore_sigint: bool = True, parent: int | None = None) -> None:
     process id ``parent`` the worker watches (:func:`watch_parent`)."""
     global _READY
     if ignore_sigint:
-        watch_parent(parent)   # first: the imports below take a while
+        signal.signal(signal.SIGINT, signal.SIG_IGN)   # first: the imports below take a while
+        watch_parent(parent)
     import numba
 
     numba.set_num_threads(1)
@@ -106,7 +107,6 @@ def init_worker(ignore_sigint: bool = True, parent: int | None = None) -> None:
     except ImportError:  # pragma: no cover (a dependency of scikit-learn)
         pass
     if ignore_sigint:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
         _READY = True
 
 

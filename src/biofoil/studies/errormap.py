@@ -236,27 +236,39 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
     try:
         batch.run_batch(run_record, jobs, workers, scheduler, progress, finished=finished)
     except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the tables of what finished, then stop
-        write_rows(runs, out_dir)
+        write_rows(runs, out_dir, current_test(runs, out_dir, model, forward_model))
         raise
-    return write_rows(runs, out_dir)
+    return write_rows(runs, out_dir, current_test(runs, out_dir, model, forward_model))
 
 
-def finished_test(runs: list[ArcRun | CaseRun], out_dir: Path, model: str | None = None,
-                  forward_model: str | None = None):
-    """The test of a run file that may be reused: status ok and made by everything that
-    would make it now: the same run (radius, speed, length, dt, sampling, ...), the same
-    controller files (their SHA-256) and the same biofoil version. Anything else flies
-    again."""
+def current_test(runs: list[ArcRun | CaseRun], out_dir: Path, model: str | None = None,
+                 forward_model: str | None = None):
+    """The test of a run file made by everything that would make it now: the same run
+    (radius, speed, length, dt, sampling, ...), the same controller files (their SHA-256)
+    and the same biofoil version; anything else is stale."""
     rdir = Path(out_dir) / "runs"
     prints = {c: controller_fingerprint(c, model, forward_model)
               for c in {r.controller for r in runs}}
     want = {rdir / f"{r.run_id}.json": (prints[r.controller], asdict(r)) for r in runs}
 
+    def current(path: Path, rec: dict | None = None) -> bool:
+        rec = read_run_file(path) if rec is None else rec
+        return (rec is not None
+                and (rec.get("controller_sha256"), rec.get("run")) == want.get(Path(path))
+                and rec.get("biofoil_version") == __version__)
+
+    return current
+
+
+def finished_test(runs: list[ArcRun | CaseRun], out_dir: Path, model: str | None = None,
+                  forward_model: str | None = None):
+    """The test of a run file that may be reused: current (:func:`current_test`) and ok.
+    Anything else flies again."""
+    current = current_test(runs, out_dir, model, forward_model)
+
     def finished(path: Path) -> bool:
         rec = read_run_file(path)
-        return (rec is not None and rec.get("status") == "ok"
-                and (rec.get("controller_sha256"), rec.get("run")) == want[Path(path)]
-                and rec.get("biofoil_version") == __version__)
+        return rec is not None and rec.get("status") == "ok" and current(path, rec)
 
     return finished
 
@@ -269,13 +281,17 @@ def reusable(runs: list[ArcRun | CaseRun], out_dir: Path, model: str | None = No
     return sum(test(rdir / f"{r.run_id}.json") for r in runs)
 
 
-def write_rows(runs: list[ArcRun | CaseRun], out_dir: Path) -> list[dict]:
+def write_rows(runs: list[ArcRun | CaseRun], out_dir: Path, current=None) -> list[dict]:
     """Write errormap.csv/.json (the arcs) and paper_cases.csv/.json (the cases) from the run
-    files there are (an unflown run has status "missing"); returns one row per run."""
+    files there are (an unflown run, or one whose file fails ``current(path, rec)``, a stale
+    one, has status "missing"); returns one row per run."""
     rdir = Path(out_dir) / "runs"
     rows = []
     for r in runs:
-        rec = read_run_file(rdir / f"{r.run_id}.json") or {"status": "missing"}
+        path = rdir / f"{r.run_id}.json"
+        rec = read_run_file(path)
+        if rec is None or (current is not None and not current(path, rec)):
+            rec = {"status": "missing"}
         where = ({"case": r.name} if isinstance(r, CaseRun)
                  else {"radius_c": r.radius_c, "speed_c": r.speed_c})
         rows.append({"controller": r.controller, **where,

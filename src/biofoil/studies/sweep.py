@@ -379,7 +379,8 @@ COLUMNS = ["case_id", "theta_te_prev_deg", "theta_te_deg", "theta_te_next_deg", 
 
 
 def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> dict:
-    """cases.nc and cases.csv: one row per requested case (mirrored ones derived)."""
+    """cases.nc and cases.csv: one row per requested case (mirrored ones derived) whose case
+    file is current (:func:`case_key`: a stale one counts as not run)."""
 
     import xarray as xr
 
@@ -387,7 +388,7 @@ def build_table(out_dir: Path, p: Plan, spec: SweepSpec, provenance: dict) -> di
     for c in p.cases:
         cid, mirrored = p.source[c.case_id]
         rec = read_case_file(case_path(out_dir, cid))
-        if rec is None:
+        if rec is None or rec.get("key") != case_key(spec, p.canonical[cid]):
             continue
         backends.add(rec.get("backend", "numba"))
         if mirrored:
