@@ -129,3 +129,26 @@ def test_prescribed_run_going_non_finite_keeps_the_finite_steps(monkeypatch):
     rec = e.value.record
     assert len(rec.time) == 3 and np.all(np.isfinite(rec.fx))
     assert rec.final_wake.shape == (3, 3)
+
+
+def test_a_signal_during_a_step_is_held_to_the_end_of_the_step():
+    """A handler firing inside a step (e.g. in a compiled kernel) only notes the signal; the
+    step completes, is recorded and taken on, then the run stops as interrupted."""
+    from biofoil.interrupts import GATE
+    from biofoil.sim.clock import SimulationInterrupted
+
+    class Signalled(Counter):
+        def step(self):
+            out = super().step()
+            if out.k == 3:
+                GATE.signal(15)          # what the SIGTERM handler does mid-step
+            return out
+
+    m = Signalled()
+    m.dt = 0.1
+    with pytest.raises(SimulationInterrupted) as e:
+        Simulation(m, 10, recorders=[Rec(1)]).run()
+    assert e.value.signum == 15 and e.value.record == [1, 2, 3] and m.k == 3
+    assert GATE.pending is None and not GATE.in_step
+    with pytest.raises(KeyboardInterrupt):
+        GATE.signal(2)                    # outside a step it raises at once

@@ -196,12 +196,6 @@ def check_writable(path: Path, directory: bool = False, inputs=()) -> None:
     check(path, directory, inputs)
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is, like Ctrl-C's KeyboardInterrupt."""
-
-    signum = 15
-
-
 def interrupt_code(exc: BaseException) -> int:
     """The exit code of an interrupt: 143 for SIGTERM, 130 for Ctrl-C."""
     return 143 if getattr(exc, "signum", 2) == 15 else 130
@@ -215,10 +209,13 @@ def interrupted(exc: BaseException, kept: str) -> typing.NoReturn:
 
 
 def _signal_handlers():
-    """SIGTERM raises :class:`Terminated`; the first Ctrl-C raises KeyboardInterrupt (the
-    command then stops its work and keeps what it finished), a second one exits at once."""
+    """Ctrl-C and SIGTERM stop the command (``sim.clock.GATE``: at once, or at the end of the
+    simulation step under way); the command then keeps what it finished. A second Ctrl-C
+    exits at once."""
     import os
     import signal
+
+    from ..interrupts import GATE
 
     presses = [0]
 
@@ -227,10 +224,10 @@ def _signal_handlers():
         if presses[0] > 1:
             os.write(2, b"interrupted twice: exiting now\n")
             os._exit(130)
-        raise KeyboardInterrupt
+        GATE.signal(signal.SIGINT)
 
     def on_term(signum, frame):
-        raise Terminated
+        GATE.signal(signal.SIGTERM)
 
     return {signal.SIGINT: on_int, signal.SIGTERM: on_term}
 

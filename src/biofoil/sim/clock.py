@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..flow.panel import SolverError
+from ..interrupts import GATE, Interrupt
 
 
 class SimulationDiverged(RuntimeError):
@@ -133,32 +134,44 @@ class Simulation:
 
     def _run(self, model, n_run: int) -> str:
         for i in range(n_run):
-            for hook in self.before:
-                hook(self)
-            if self.stop_reason:
-                break
-            if self.controller is not None and model.k % self.sampling_steps == 0:
-                self.controller(self)
-            k, t = model.k + 1, model.t
+            GATE.in_step = True
             try:
-                out = model.step()
-            except SOLVER_ERRORS as exc:
-                raise SimulationDiverged(k, t, str(exc), self._partial()) from None
-            self.last = out
-            self._check(self.checks, out)
-            last = i == n_run - 1
-            for rec in self.recorders:
-                if out.k % rec.every == 0 or last:
-                    rec.record(out)
-            model.commit(out)
-            self._check(self.state_checks, out)
-            for hook in self.after:
-                hook(self)
-            if self.progress is not None:
-                self.progress(out.k, self.n_steps)
-            if self.stop_reason:
+                reason = self._iteration(model, i, n_run)
+            finally:
+                GATE.in_step = False
+            if GATE.pending is not None:
+                signum, GATE.pending = GATE.pending, None
+                raise Interrupt(signum)
+            if reason:
                 break
         return self.stop_reason
+
+    def _iteration(self, model, i: int, n_run: int) -> bool:
+        """One step with its hooks; True when a stop criterion ends the run."""
+        for hook in self.before:
+            hook(self)
+        if self.stop_reason:
+            return True
+        if self.controller is not None and model.k % self.sampling_steps == 0:
+            self.controller(self)
+        k, t = model.k + 1, model.t
+        try:
+            out = model.step()
+        except SOLVER_ERRORS as exc:
+            raise SimulationDiverged(k, t, str(exc), self._partial()) from None
+        self.last = out
+        self._check(self.checks, out)
+        last = i == n_run - 1
+        for rec in self.recorders:
+            if out.k % rec.every == 0 or last:
+                rec.record(out)
+        model.commit(out)
+        self._check(self.state_checks, out)
+        for hook in self.after:
+            hook(self)
+        if self.progress is not None:
+            self.progress(out.k, self.n_steps)
+        return bool(self.stop_reason)
 
     def _check(self, checks, out: StepOutput) -> None:
         for check in checks:
