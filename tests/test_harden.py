@@ -108,6 +108,19 @@ def _alive(pid: int) -> bool:
     return not (st.exists() and st.read_text().split(")")[-1].split()[0] == "Z")
 
 
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    out = []
+    for st in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = st.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(st.parent.name))
+    return out
+
+
 @pytest.mark.skipif(sys.platform != "linux", reason="parent-death watch is Linux-tested")
 def test_pool_workers_exit_when_the_parent_is_killed(tmp_path):
     """SIGKILL of the parent cannot be caught: the workers watch for it themselves
@@ -119,6 +132,7 @@ def test_pool_workers_exit_when_the_parent_is_killed(tmp_path):
         proc.stdout.readline()
         pids = [int(x) for x in proc.stdout.readline().split()[1:]]
         assert pids and all(_alive(p) for p in pids)  # the pool spawns on demand: 1 or 2
+        pids = sorted(set(pids) | set(_children(proc.pid)))  # and the resource tracker
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
         deadline = time.time() + 15

@@ -153,6 +153,32 @@ def panel_log_angle(px, py, ax, ay, tx, ty, l):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def panel_source_terms(px, py, ax, ay, tx, ty, l):
+    """(x, xm, y, log r1^2, log r2^2, Theta) of (px, py) in the frame of the panel from
+    (ax, ay) along (tx, ty), of length l (a log of zero, on a panel end, taken as 0): the
+    terms of the source-panel potential :func:`source_panel_potential` and of L = (log r1^2
+    - log r2^2) / 2 (Katz & Plotkin eqs. 10.17-10.21)."""
+    rx = px - ax
+    ry = py - ay
+    x = rx * tx + ry * ty
+    y = -rx * ty + ry * tx
+    xm = x - l
+    r1sq = x * x + y * y
+    r2sq = xm * xm + y * y
+    th = math.atan2(y * l, x * xm + y * y)
+    lg1 = math.log(r1sq) if r1sq > 0.0 else 0.0
+    lg2 = math.log(r2sq) if r2sq > 0.0 else 0.0
+    return x, xm, y, lg1, lg2, th
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def source_panel_potential(x, xm, y, lg1, lg2, th, l):
+    """Potential of a unit-strength source panel from :func:`panel_source_terms`:
+    (x log r1 - xm log r2 - l + y Theta) / 2 pi."""
+    return (0.5 * x * lg1 - 0.5 * xm * lg2 - l + y * th) / TWO_PI
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def panel_uv(px, py, ax, ay, bx, by, sigma, gamma):
     """2 pi times the velocity at (px, py) of the straight panel a -> b with uniform source
     density ``sigma`` and vortex density ``gamma`` (the formulas of the module docstring)."""
@@ -355,17 +381,8 @@ def self_matrices(nodes, mid, nrm, tan):
     for j in range(n):
         ax, ay, tx, ty, l = panel_frame(nodes, j)
         for i in range(n):
-            rx = mid[i, 0] - ax
-            ry = mid[i, 1] - ay
-            x = rx * tx + ry * ty
-            y = -rx * ty + ry * tx
-            xm = x - l
-            r1sq = x * x + y * y
-            r2sq = xm * xm + y * y
-            th = math.atan2(y * l, x * xm + y * y)
-            lg1 = math.log(r1sq) if r1sq > 0.0 else 0.0
-            lg2 = math.log(r2sq) if r2sq > 0.0 else 0.0
-            S[i, j] = (0.5 * x * lg1 - 0.5 * xm * lg2 - l + y * th) / TWO_PI
+            x, xm, y, lg1, lg2, th = panel_source_terms(mid[i, 0], mid[i, 1], ax, ay, tx, ty, l)
+            S[i, j] = source_panel_potential(x, xm, y, lg1, lg2, th, l)
             if i == j:
                 L = 0.0
                 TH[i, j] = 0.0
@@ -396,17 +413,8 @@ def anchor_potentials(nodes, anchor, path, path_w, glx, glw):
     for j in range(n):
         ax, ay, tx, ty, l = panel_frame(nodes, j)
         # source potential at the anchor
-        rx = anchor[0] - ax
-        ry = anchor[1] - ay
-        x = rx * tx + ry * ty
-        y = -rx * ty + ry * tx
-        xm = x - l
-        r1sq = x * x + y * y
-        r2sq = xm * xm + y * y
-        th = math.atan2(y * l, x * xm + y * y)
-        t1 = 0.5 * x * math.log(r1sq) if r1sq > 0.0 else 0.0
-        t2 = 0.5 * xm * math.log(r2sq) if r2sq > 0.0 else 0.0
-        acc = (t1 - t2 - l + y * th) / TWO_PI
+        x, xm, y, lg1, lg2, th = panel_source_terms(anchor[0], anchor[1], ax, ay, tx, ty, l)
+        acc = source_panel_potential(x, xm, y, lg1, lg2, th, l)
         # angle integral of the bound vortex along the panel
         ang = 0.0
         for k in range(glx.shape[0]):

@@ -24,9 +24,9 @@ from ..config import FreeCase
 from ..flow.singularities import resolve_backend
 from .clock import Simulation, StepOutput
 from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_difference
-from .model import UnsteadyFlow, rotation
+from .model import rotation
 from .record import FreeRecord, SnapshotRecorder, VehicleRecorder
-from .simulation import amalgamation
+from .simulation import case_flow
 
 
 def neutral_span(mass: float, rho: float, area: float) -> float:
@@ -40,7 +40,8 @@ def make_vehicle(case: FreeCase, backend: str | None = None):
     backend = resolve_backend(backend)
     vb = VertebraBody(b.chord, b.thickness, b.n_panels, v.x1_c, v.x2_c, v.n_vertebrae,
                       backend)
-    check_non_lifting(vb.contour(0.0), b.lifting)
+    if not b.lifting:
+        check_non_lifting(vb.contour(0.0), False)
     sched = Schedule(tuple(case.schedule.times), tuple(np.radians(case.schedule.theta_te_deg)))
     span = v.span if v.span is not None else neutral_span(v.mass, case.solver.rho, vb.area(0.0))
     return vb, sched, RigidBody(v.mass, v.inertia), span
@@ -72,13 +73,9 @@ class Swimmer:
         self.backend = resolve_backend(backend)
         self.vb, self.schedule, self.rigid, self.span = make_vehicle(case, self.backend)
         s = case.solver
-        c = case.body.chord
-        self.ref = np.array([case.vehicle.cg_c * c, 0.0])
-        self.flow = UnsteadyFlow(self.vb.contour(self.schedule.angle(0.0)), self.ref, s.dt,
-                                 s.core_c * c, lifting=case.body.lifting, u_ref=case.u_ref,
-                                 rho=s.rho, tol=s.tol, max_iter=s.max_iter,
-                                 wake_fallback=s.wake_fallback == "kinematic",
-                                 amalgamation=amalgamation(s, c), backend=self.backend)
+        self.ref = np.array([case.vehicle.cg_c * case.body.chord, 0.0])
+        self.flow = case_flow(case, self.vb.contour(self.schedule.angle(0.0)), self.ref,
+                              case.body.lifting, self.backend)
         self.coupling = COUPLINGS[case.vehicle.coupling]
         self.dt = s.dt
         self.k = 0

@@ -77,17 +77,17 @@ class Record:
     def trim(self) -> None:
         """Cut every history to the length of the shortest (an interrupt can land between
         the appends of one step): the record then holds whole steps only."""
-        hists = [v for k, v in self.__dict__.items() if isinstance(v, list) and k != "snapshots"]
-        n = min((len(v) for v in hists if v), default=0)
-        for v in hists:
+        hists = self._histories()
+        n = min((len(v) for v in hists.values() if v), default=0)
+        for v in hists.values():
             del v[n:]
 
+    def _histories(self) -> dict[str, list]:
+        """The per-step histories by name (the list fields; snapshots are not per step)."""
+        return {k: v for k, v in self.__dict__.items() if isinstance(v, list) and k != "snapshots"}
+
     def arrays(self) -> dict[str, np.ndarray]:
-        out = {}
-        for k, v in self.__dict__.items():
-            if isinstance(v, list) and k != "snapshots":
-                out[k] = np.asarray(v, dtype=float)
-        return out
+        return {k: np.asarray(v, dtype=float) for k, v in self._histories().items()}
 
     def coefficients(self) -> dict[str, np.ndarray]:
         """cx, cy per (q_ref c) and cm per (q_ref c^2), inertial axes, about the reference

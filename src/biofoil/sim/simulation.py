@@ -51,15 +51,23 @@ def amalgamation(solver, chord: float) -> tuple[float, float] | None:
 
 def make_flow(case: Case, backend: str | None = None) -> UnsteadyFlow:
     """The flow of a prescribed-motion case on ``backend`` (None: BIOFOIL_BACKEND)."""
-    b, s = case.body, case.solver
+    b = case.body
     c = b.chord
     contour = make_contour(b.shape, b.n_panels, b.chord)
     if not b.is_lifting:
         check_non_lifting(source_contour(b.shape, b.n_panels, b.chord), False)
-    ref_c = reference_c(case)
-    return UnsteadyFlow(contour, np.array([ref_c * b.chord, 0.0]), s.dt, s.core_c * b.chord,
-                        lifting=b.is_lifting, u_ref=case.u_ref, rho=s.rho, tol=s.tol,
-                        max_iter=s.max_iter, wake_fallback=s.wake_fallback == "kinematic",
+    return case_flow(case, contour, np.array([reference_c(case) * c, 0.0]), b.is_lifting,
+                     backend)
+
+
+def case_flow(case, contour: np.ndarray, ref: np.ndarray, lifting: bool,
+              backend: str | None = None) -> UnsteadyFlow:
+    """The UnsteadyFlow of a case's body ``contour`` about ``ref`` (body frame [m]) with the
+    case's solver settings (prescribed and free-swimming cases alike)."""
+    s, c = case.solver, case.body.chord
+    return UnsteadyFlow(contour, ref, s.dt, s.core_c * c, lifting=lifting, u_ref=case.u_ref,
+                        rho=s.rho, tol=s.tol, max_iter=s.max_iter,
+                        wake_fallback=s.wake_fallback == "kinematic",
                         amalgamation=amalgamation(s, c), backend=backend)
 
 
