@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import subprocess
@@ -134,51 +135,111 @@ def _vehicle_variables(ds, rec) -> None:
                                       "long_name": "time of the snapshot"})
 
 
+WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS})
+"""The errors of a write that the disk refused (full, over quota, read-only, failing)."""
+
+TMP_PREFIX = ".tmp-"
+"""Temporaries of the atomic writes are ``.tmp-<pid>-<random><suffix>``: the writer's process
+id in the name tells a live run's temporary from one a killed run left
+(:func:`biofoil.studies.batch.remove_stale`)."""
+
+
+class WriteError(OSError):
+    """An output the disk refused (:data:`WRITE_ERRNOS`): ``filename`` is the output's final
+    name, ``strerror`` the cause. The command line reports it in one line (no traceback)."""
+
+    def __str__(self) -> str:
+        return f"{self.filename}: cannot write: {self.strerror}"
+
+
+def is_write_error(exc: BaseException) -> bool:
+    """Whether ``exc`` is a write the disk refused (full disk, I/O error...)."""
+    return isinstance(exc, WriteError) or (isinstance(exc, OSError)
+                                           and exc.errno in WRITE_ERRNOS)
+
+
+def write_error(exc: OSError, path) -> WriteError:
+    """``exc`` as a :class:`WriteError` naming ``path``."""
+    if isinstance(exc, WriteError):
+        return exc
+    code = exc.errno or errno.EIO
+    return WriteError(code, exc.strerror or os.strerror(code), str(path))
+
+
 @contextmanager
 def atomic_path(path: str | Path, suffix: str = ""):
     """A temporary path in ``path``'s folder to write to; on leaving the block without an
     exception it becomes ``path`` (mode 0644) by one rename, so a crash never leaves a
-    half-written file under the final name. The temporary never outlives the block."""
+    half-written file under the final name. The temporary never outlives the block. A write
+    the disk refuses (full, I/O error: :data:`WRITE_ERRNOS`) is raised as a
+    :class:`WriteError` naming ``path``; ``path`` is then untouched."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=suffix, dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", suffix=suffix,
+                                   dir=path.parent)
+        os.close(fd)
         yield Path(tmp)
         os.chmod(tmp, 0o644)  # mkstemp creates 0600
         os.replace(tmp, path)
+    except OSError as exc:
+        if is_write_error(exc):
+            raise write_error(exc, path) from exc
+        raise
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
 
 
-def write_text_atomic(path: str | Path, text: str, suffix: str = "", fsync: bool = False) -> Path:
-    """Write ``text`` to ``path`` atomically (:func:`atomic_path`); ``fsync`` also flushes it
-    to disk before the rename."""
-    with atomic_path(path, suffix) as tmp, tmp.open("w") as fh:
-        fh.write(text)
+def write_bytes_atomic(path: str | Path, data, suffix: str = "", fsync: bool = False) -> Path:
+    """Write ``data`` (bytes) to ``path`` atomically (:func:`atomic_path`)."""
+    with atomic_path(path, suffix) as tmp, tmp.open("wb") as fh:
+        fh.write(data)
         if fsync:
             fh.flush()
             os.fsync(fh.fileno())
     return Path(path)
 
 
+def write_text_atomic(path: str | Path, text: str, suffix: str = "", fsync: bool = False) -> Path:
+    """Write ``text`` to ``path`` atomically (:func:`atomic_path`); ``fsync`` also flushes it
+    to disk before the rename."""
+    return write_bytes_atomic(path, text.encode(), suffix, fsync)
+
+
 def write_csv_atomic(path: str | Path, fieldnames, rows, **writer_options) -> Path:
     """Write dict ``rows`` as CSV with a header atomically (:func:`atomic_path`)."""
     import csv
+    import io
 
-    with atomic_path(path, ".csv") as tmp, tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fieldnames, **writer_options)
-        w.writeheader()
-        w.writerows(rows)
-    return Path(path)
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=fieldnames, **writer_options)
+    w.writeheader()
+    w.writerows(rows)
+    return write_bytes_atomic(path, buf.getvalue().encode(), ".csv")
 
 
 def write_atomic_netcdf(ds, path: str | Path) -> Path:
-    """Write ``ds`` to ``path`` as NetCDF (h5netcdf) atomically (:func:`atomic_path`)."""
-    with atomic_path(path, ".nc") as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-    return Path(path)
+    """Write ``ds`` to ``path`` as NetCDF (h5netcdf) atomically (:func:`atomic_path`). The
+    file is made in memory and written by plain file calls: HDF5 never writes to the disk
+    itself, so a full disk is one :class:`WriteError` (HDF5 failing mid-file used to crash
+    the interpreter at exit)."""
+    return write_bytes_atomic(path, bytes(ds.to_netcdf(engine="h5netcdf")), ".nc")
+
+
+def save_figure(fig, path: str | Path, **savefig_options) -> Path:
+    """``fig.savefig`` to ``path`` atomically (:func:`atomic_path`; the temporary keeps the
+    suffix, which names the format), then the figure is closed."""
+    path = Path(path)
+    try:
+        with atomic_path(path, path.suffix or ".png") as tmp:
+            fig.savefig(tmp, **savefig_options)
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    return path
 
 
 def summary(rec, status: str = "completed", message: str = "") -> dict:

@@ -158,13 +158,14 @@ def plot(out: Out, netcdf: Path = typer.Argument(..., help="NetCDF written by `b
                        f"{'free-swimming' if 'theta_te' in ds else 'prescribed motion'}")
     except (OSError, ValueError, KeyError, TypeError) as exc:
         fail(f"{netcdf}: not a readable NetCDF file ({exc.__class__.__name__}: {exc})")
-    from ..io import atomic_path
+    from ..io import is_write_error
     from .plotting import plot_run
 
     try:  # drawn under a temporary name and renamed: never a half-written figure
-        with atomic_path(png, png.suffix or ".png") as tmp:
-            plot_run(netcdf, tmp)
+        plot_run(netcdf, png)
     except (OSError, ValueError, KeyError, TypeError) as exc:
+        if is_write_error(exc):
+            raise
         fail(f"{netcdf}: cannot plot: {exc.__class__.__name__}: {exc}")
     out.wrote(png)
     out.info(f"wrote {png}")

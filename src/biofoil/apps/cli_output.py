@@ -149,7 +149,8 @@ def setup(quiet: bool, verbose: bool) -> Out:
 def command(fn):
     """``fn(out, ...)`` as a command callback that also takes -q/--quiet and -v/--verbose:
     ``out`` is :func:`setup`'s :class:`Out`, and a bad-input exception the command lets
-    through is its ``error:`` line with exit code 2."""
+    through is its ``error:`` line with exit code 2, and so is a write the disk refused
+    (full, I/O error: :func:`biofoil.io.is_write_error`), naming the file and the cause."""
     sig = inspect.signature(fn, eval_str=True)
     for p in sig.parameters.values():  # help shown as written: rich took [s] for markup
         if getattr(p.default, "help", None):
@@ -166,6 +167,12 @@ def command(fn):
         except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM where no command keeps a part
             interrupted(exc, f"{fn.__name__.replace('_', '-')} stopped before it finished; "
                              "its outputs are written only when complete")
+        except OSError as exc:  # a full disk or a failing one: the path and the cause
+            from ..io import is_write_error, write_error
+
+            if is_write_error(exc):
+                fail(write_error(exc, exc.filename or "an output"))
+            raise
         except ValueError as exc:  # the ones that mean bad input (one-line messages)
             from ..body.geometry import GeometryError
             from ..config import ConfigError
@@ -180,6 +187,16 @@ def command(fn):
     wrapper.__signature__ = sig.replace(parameters=params)
     wrapper.__annotations__ = {p.name: p.annotation for p in params}
     return wrapper
+
+
+def write_failed(exc: OSError, kept: str) -> typing.NoReturn:
+    """The one line of a write the disk refused in a command that kept finished work
+    (``kept`` says where), exit 3; any other OSError is raised again."""
+    from ..io import is_write_error, write_error
+
+    if not is_write_error(exc):
+        raise exc
+    fail(f"{write_error(exc, exc.filename or 'an output')}; {kept}", 3)
 
 
 def write(path: Path, text: str) -> Path:

@@ -10,7 +10,7 @@ import typer
 
 from ..defaults import PAPER
 from ..io import json_text
-from .cli_output import Out, check_writable, command, fail, interrupted, write
+from .cli_output import Out, check_writable, command, fail, interrupted, write, write_failed
 
 
 @command
@@ -56,10 +56,18 @@ def sweep(out: Out,
     out.detail("runs on " + (f"Dask at {scheduler}" if scheduler else "this process"
                              if workers == 0 else f"{workers or os.cpu_count()} local worker "
                              "processes"))
+    kept = (f"finished cases are kept in {output}; free some space and re-run the same "
+            "command to resume")
     try:
         res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb,
                                                    sw.provenance(o)), "sweep simulations",
                            every_case=True)
+        if res["rows"]:
+            from .plotting import sweep_plot
+
+            sweep_plot(output)
+    except OSError as exc:  # a full disk: one line, what finished is kept
+        write_failed(exc, kept)
     except BrokenProcessPool:
         fail(f"a sweep worker died; finished cases are kept in {output}; re-run the same "
              "command to resume", 3)
@@ -68,10 +76,6 @@ def sweep(out: Out,
                          "the same command to resume")
     except (ValueError, ImportError) as exc:  # bad scheduler address, Dask not installed
         fail(exc)
-    from .plotting import sweep_plot
-
-    if res["rows"]:
-        sweep_plot(output)
     if out.verbose:
         for cid, error in sw.failures(output, cases):
             out.detail(f"failed {cid}: {error}")
@@ -282,12 +286,15 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
                                                        str(forward_model) if forward_model
                                                        else None), "errormap runs",
                             every_case=True)
+        errormap_plots([r for r in rows if "case" not in r], output)
+        if len(ctrls) > 1:
+            write_comparison(rows, output)
     except KeyboardInterrupt as exc:  # the tables of the finished runs are written
         interrupted(exc, f"finished runs are kept in {output} (errormap.csv holds them); "
                          "re-run the same command to resume")
-    errormap_plots([r for r in rows if "case" not in r], output)
-    if len(ctrls) > 1:
-        write_comparison(rows, output)
+    except OSError as exc:  # a full disk: one line, what finished is kept
+        write_failed(exc, f"finished runs are kept in {output}; free some space and re-run "
+                          "the same command to resume")
     for r in rows:
         where = (r["case"] if "case" in r else f"R/c={r['radius_c']:g} V/c={r['speed_c']:g}")
         out.info(f"{r['controller']} {where}: rms {r['rms_error_c']:.4f} c, max "

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..defaults import PAPER
-from ..io import json_text
+from ..io import atomic_path, json_text, save_figure, write_text_atomic
 
 ANIMATION_FRAMES = 80
 SNAPSHOT_EVERY_S = 0.4   # body and wake snapshots [s]
@@ -40,7 +40,7 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     val = run_validation(["cylinder", "plunge", "kelvin"], quick=True)
     validation_plots(val, out)
     vrep = [r.to_dict() for r in val]
-    (out / "validation.json").write_text(json_text(vrep, indent=1))
+    write_text_atomic(out / "validation.json", json_text(vrep, indent=1))
 
     t_val = time.perf_counter() - t_start
     note("square navigation", 0.1)
@@ -60,7 +60,7 @@ def run_demo(out: Path, progress=None, quick: bool = False) -> dict:
     summ = res.summary(case.body.chord)
     write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json")),
                         out / "navigation.nc")
-    (out / "summary.json").write_text(json_text(summ, indent=1))
+    write_text_atomic(out / "summary.json", json_text(summ, indent=1))
     navigation_plots(res, case, out, title="paper case 2: square, shipped network")
     note("wake snapshot and animation", 0.9)
     wake_snapshot(res, case, out / "wake.png")
@@ -95,9 +95,7 @@ def wake_snapshot(res, case, path: Path) -> Path:
     ax.set(aspect="equal", xlabel="x / c", ylabel="y / c",
            title=f"shed wake at t = {t:.2f} s (red CCW, blue CW)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def animate(res, case, path: Path, max_frames: int = ANIMATION_FRAMES) -> Path:
@@ -130,9 +128,12 @@ def animate(res, case, path: Path, max_frames: int = ANIMATION_FRAMES) -> Path:
         return []
 
     anim = FuncAnimation(fig, frame, frames=len(snaps), blit=False)
-    anim.save(path, writer=PillowWriter(fps=8))
-    plt.close(fig)
-    return path
+    try:
+        with atomic_path(path, ".gif") as tmp:
+            anim.save(tmp, writer=PillowWriter(fps=8))
+    finally:
+        plt.close(fig)
+    return Path(path)
 
 
 def _backend() -> str:
@@ -281,6 +282,4 @@ tolerance. Quantities without a unit are dimensionless.</p>
 <table><tr><th>case</th><th>quantity</th><th>measured</th><th>reference</th><th>deviation</th>
 <th>tolerance</th><th></th></tr>
 {''.join(rows)}</table></body></html>"""
-    p = out / "index.html"
-    p.write_text(page)
-    return p
+    return write_text_atomic(out / "index.html", page)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
+
+from ..io import save_figure, write_csv_atomic
 
 
 def pyplot():
@@ -30,11 +31,7 @@ def validation_plots(results, out: Path) -> list[Path]:
         for tname, rows in r.tables.items():
             if isinstance(rows, list) and rows:
                 p = out / f"{r.name}_{tname}.csv"
-                with p.open("w", newline="") as fh:
-                    w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-                    w.writeheader()
-                    w.writerows(rows)
-                files.append(p)
+                files.append(write_csv_atomic(p, list(rows[0]), rows))
         fig = None
         if r.name == "cylinder" and r.series.get("worst"):
             t, beta, cp, exact = r.series["worst"]
@@ -60,9 +57,7 @@ def validation_plots(results, out: Path) -> list[Path]:
             ax.grid(alpha=0.3)
             p = out / f"{r.name}.png"
             fig.tight_layout()
-            fig.savefig(p, dpi=120)
-            plt.close(fig)
-            files.append(p)
+            files.append(save_figure(fig, p, dpi=120))
     return files
 
 
@@ -110,10 +105,7 @@ def plot_run(netcdf: Path, out: Path) -> Path:
             ax2.legend()
             ax2.grid(alpha=0.3)
     fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out, dpi=120)
 
 
 def sweep_plot(out_dir: Path) -> Path:
@@ -138,10 +130,7 @@ def sweep_plot(out_dir: Path) -> Path:
         ax.legend()
     fig.suptitle(f"Domain of (Delta x, Delta y) pairs, {int(ok.sum())} cases (paper Fig. 9)")
     fig.tight_layout()
-    path = out_dir / "fig9_domain.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "fig9_domain.png", dpi=120)
 
 
 def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
@@ -165,9 +154,7 @@ def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    f1 = out_dir / "trajectory.png"
-    fig.savefig(f1, dpi=120)
-    plt.close(fig)
+    f1 = save_figure(fig, out_dir / "trajectory.png", dpi=120)
     fig, ax = plt.subplots(figsize=(7, 3.5))
     V = np.mean(np.hypot(a["u"], a["v"]))
     ax.plot(a["time"][: len(res.error_c)] * V / c, res.error_c, "k-")
@@ -175,9 +162,7 @@ def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
            title=f"navigation error (rms {np.sqrt(np.mean(res.error_c ** 2)):.3f} c)")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    f2 = out_dir / "error.png"
-    fig.savefig(f2, dpi=120)
-    plt.close(fig)
+    f2 = save_figure(fig, out_dir / "error.png", dpi=120)
     return [f1, f2]
 
 
@@ -199,9 +184,7 @@ def errormap_plots(rows: list[dict], out_dir: Path) -> list[Path]:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
-    files.append(out_dir / "errormap.png")
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(save_figure(fig, out_dir / "errormap.png", dpi=120))
     tr = next((r["_trace"] for r in rows if r.get("_trace")), None)
     if tr:
         fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -211,7 +194,5 @@ def errormap_plots(rows: list[dict], out_dir: Path) -> list[Path]:
                title="R/c = 16, V/c = 1.2 (paper Fig. 11a)")
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        files.append(out_dir / "error_trace_R16_V1.2.png")
-        fig.savefig(files[-1], dpi=120)
-        plt.close(fig)
+        files.append(save_figure(fig, out_dir / "error_trace_R16_V1.2.png", dpi=120))
     return files

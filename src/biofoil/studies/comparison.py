@@ -167,7 +167,6 @@ def comparison_plot(comp: dict, path: Path) -> Path:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    from ..io import save_figure
+
+    return save_figure(fig, Path(path), dpi=120)

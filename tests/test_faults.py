@@ -1,0 +1,176 @@
+"""Fault injection (issue [harden]): a full or failing disk, runaway work, progress without a
+terminal, one run per output directory, stale temporaries. In-process through the console
+entry point, with the disk's refusal injected by a monkeypatched ``open``."""
+
+from __future__ import annotations
+
+import builtins
+import errno
+import io
+import os
+import pickle
+from pathlib import Path
+
+import pytest
+
+from biofoil.apps.cli import main
+
+CASE = "[body]\nn_panels = 24\n[solver]\ndt = 0.05\nt_end = 0.15\n"
+
+
+def invoke(*argv) -> tuple[int, str, str]:
+    """Run ``biofoil ARGV`` in-process; (exit code, stdout, stderr)."""
+    import contextlib
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+            pytest.raises(SystemExit) as exc:
+        main([str(a) for a in argv])
+    code = exc.value.code
+    return (0 if code is None else code), out.getvalue(), err.getvalue()
+
+
+class _Refusing(io.RawIOBase):
+    """A file the disk fills up under: the first ``room`` bytes go in, then ENOSPC (or
+    ``code``)."""
+
+    def __init__(self, fh, room: int, code: int):
+        self.fh, self.room, self.code = fh, room, code
+
+    def writable(self):
+        return True
+
+    def write(self, b):
+        n = min(len(b), self.room)
+        self.fh.write(bytes(b[:n]))
+        self.room -= n
+        if n < len(b):
+            raise OSError(self.code, os.strerror(self.code))
+        return n
+
+    def close(self):
+        self.fh.close()
+        super().close()
+
+
+@pytest.fixture
+def full_disk(monkeypatch):
+    """``full_disk(folder, names=None, code=ENOSPC)``: every file opened for writing below
+    ``folder`` (or only those whose final name is in ``names``: a temporary ``.tmp-*`` counts
+    by its suffix) takes 10 bytes, then the write fails with ``code``."""
+    real = io.open
+
+    def install(folder: Path, names=None, code=errno.ENOSPC):
+        folder = Path(folder).resolve()
+
+        def fake(file, mode="r", *args, **kw):
+            p = Path(os.fsdecode(file)) if isinstance(file, str | bytes | os.PathLike) else None
+            if p is not None and any(m in mode for m in "wax") and \
+                    folder in p.resolve().parents and \
+                    (names is None or any(p.name.endswith(Path(n).suffix) and
+                                          (p.name == n or p.name.startswith(".tmp-"))
+                                          for n in names)):
+                fh = _Refusing(real(file, "wb"), 10, code)
+                return fh if "b" in mode else io.TextIOWrapper(io.BufferedWriter(fh, 4))
+            return real(file, mode, *args, **kw)
+
+        monkeypatch.setattr(io, "open", fake)
+        monkeypatch.setattr(builtins, "open", fake)
+
+    return install
+
+
+def _one_error_line(err: str) -> str:
+    assert "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    return lines[0]
+
+
+def _leftovers(d: Path) -> list[str]:
+    return [p.name for p in d.rglob(".tmp-*")]
+
+
+# --------------------------------------------------------------------------------------------
+# 1. Full disk
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EIO])
+def test_run_into_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, full_disk, code):
+    case = tmp_path / "c.toml"
+    case.write_text(CASE)
+    out = tmp_path / "out"
+    out.mkdir()
+    full_disk(out, code=code)
+    rc, stdout, err = invoke("run", case, "-o", out / "o.nc")
+    line = _one_error_line(err)
+    assert rc == 2, (rc, err)
+    assert str(out / "o.nc") in line and os.strerror(code) in line, line
+    assert not (out / "o.nc").exists() and _leftovers(out) == []
+
+
+def test_run_into_a_full_disk_keeps_the_previous_output(tmp_path, full_disk):
+    case = tmp_path / "c.toml"
+    case.write_text(CASE)
+    nc = tmp_path / "o.nc"
+    nc.write_bytes(b"previous output")
+    full_disk(tmp_path, names=["o.nc"])
+    rc, _, err = invoke("run", case, "-o", nc)
+    assert rc == 2 and "No space left on device" in _one_error_line(err)
+    assert nc.read_bytes() == b"previous output" and _leftovers(tmp_path) == []
+
+
+def test_plot_into_a_full_disk_leaves_no_partial_figure(tmp_path, full_disk):
+    case = tmp_path / "c.toml"
+    case.write_text(CASE)
+    nc = tmp_path / "o.nc"
+    assert invoke("run", case, "-o", nc)[0] == 0
+    full_disk(tmp_path, names=["o.png"])
+    rc, _, err = invoke("plot", nc, "-o", tmp_path / "o.png")
+    assert rc == 2 and str(tmp_path / "o.png") in _one_error_line(err)
+    assert not (tmp_path / "o.png").exists() and _leftovers(tmp_path) == []
+
+
+def test_figures_are_written_atomically(tmp_path, full_disk):
+    """A figure the disk refuses leaves neither a figure nor a temporary."""
+    from biofoil.apps.plotting import pyplot
+    from biofoil.io import WriteError, save_figure
+
+    fig = pyplot().figure()
+    full_disk(tmp_path)
+    with pytest.raises(WriteError, match="fig.png: cannot write: No space left on device"):
+        save_figure(fig, tmp_path / "fig.png")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_write_error_crosses_process_boundaries():
+    """A pool worker's refused write reaches the parent whole (path and cause)."""
+    from biofoil.io import WriteError, is_write_error, write_error
+
+    exc = write_error(OSError(errno.ENOSPC, "No space left on device"), "/d/cases/x.json")
+    back = pickle.loads(pickle.dumps(exc))
+    assert isinstance(back, WriteError) and is_write_error(back)
+    assert str(back) == "/d/cases/x.json: cannot write: No space left on device"
+
+
+SWEEP = ("sweep", "--random", "1", "--seed", "3", "--workers", "0", "--dt", "0.01")
+
+
+def test_sweep_into_a_full_disk_keeps_finished_cases(tmp_path, full_disk):
+    """The figure the disk refuses: exit 3 in one line naming it; the case file and the table
+    written before it are kept, and no 0-byte figure sits under its final name."""
+    out = tmp_path / "sw"
+    full_disk(out, names=["fig9_domain.png"])
+    rc, _, err = invoke(*SWEEP, "-o", out)
+    line = _one_error_line(err)
+    assert rc == 3 and "fig9_domain.png: cannot write" in line and "kept" in line, err
+    assert not (out / "fig9_domain.png").exists() and _leftovers(out) == []
+    assert (out / "cases.csv").is_file() and len(list((out / "cases").glob("*.json"))) == 1
+
+
+def test_sweep_whose_case_file_is_refused_stops_in_one_line(tmp_path, full_disk):
+    out = tmp_path / "sw"
+    full_disk(out / "cases")
+    rc, _, err = invoke(*SWEEP, "-o", out)
+    line = _one_error_line(err)
+    assert rc == 3 and "cases" in line and "No space left on device" in line, err
+    assert list((out / "cases").glob("*.json")) == [] and _leftovers(out) == []
