@@ -140,40 +140,46 @@ def _in_bounding_box(pos, nodes):
 
 def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float,
                   backend: str = "numba") -> np.ndarray:
-    """Impulse of the fluid per unit span [kg m/s per m], inertial frame (Wu 1981; Saffman,
-    *Vortex Dynamics*, 1992, section 3.2): rho (sum_j Gamma_j (y_j, -x_j) over the wake panel
-    and the shed vortices + closed-surface integral of x cross (n cross q) with q the exterior
-    velocity and n the body's outward normal). Checked against M_a U for potential flow."""
-    if backend != "numpy":
-        if sol.delta > 0.0:
-            a, b = sol.wake_panel
-            wm, wg = 0.5 * (a + b), sol.wake_panel_circulation
-        else:
-            wm, wg = np.zeros(2), 0.0
-        px, py = _impulse_kernel(panels.normal, sol.q, panels.mid, panels.length,
-                                 np.ascontiguousarray(wake.pos), wake.gamma, wm[0], wm[1], wg)
-        return rho * np.array([px, py])
-    nq = panels.normal[:, 0] * sol.q[:, 1] - panels.normal[:, 1] * sol.q[:, 0]
-    p = np.array([np.sum(panels.mid[:, 1] * nq * panels.length),
-                  -np.sum(panels.mid[:, 0] * nq * panels.length)])
-    if wake.m:
-        p += np.array([np.sum(wake.gamma * wake.pos[:, 1]), -np.sum(wake.gamma * wake.pos[:, 0])])
+    """Impulse of the fluid per unit span [kg m/s per m], inertial frame: the body's part in
+    Lamb's potential form, -rho (closed integral of phi n ds) (Lamb, *Hydrodynamics*, 1932,
+    art. 119) plus, for a lifting body, its bound circulation at the trailing edge where the
+    potential jumps, rho Gamma_k (y_TE, -x_TE); and the vortex impulse rho Gamma_j (y_j, -x_j)
+    of the wake panel and the shed vortices (Saffman, *Vortex Dynamics*, 1992, 3.2).
+
+    The potential form equals the vortex-sheet form rho (closed integral of x cross (n cross
+    q) ds) by parts, but it integrates the bounded potential instead of the velocity, which is
+    singular at a sharp trailing edge without a Kutta condition: against the exact impulse of
+    Joukowski and Karman-Trefftz sections (studies/validation/conformal.py) it converges at
+    order ~1.2-1.6 in N where the velocity form did not converge (docs/validation.md)."""
+    gb = sol.gamma_bound
     if sol.delta > 0.0:
         a, b = sol.wake_panel
-        m = 0.5 * (a + b)
-        p += sol.wake_panel_circulation * np.array([m[1], -m[0]])
+        wm, wg = 0.5 * (a + b), sol.wake_panel_circulation
+    else:
+        wm, wg = np.zeros(2), 0.0
+    if backend != "numpy":
+        px, py = _impulse_kernel(panels.normal, sol.phi, panels.length,
+                                 np.ascontiguousarray(wake.pos), wake.gamma, wm[0], wm[1], wg,
+                                 sol.te[0], sol.te[1], gb)
+        return rho * np.array([px, py])
+    p = -np.sum(sol.phi[:, None] * panels.normal * panels.length[:, None], axis=0)
+    p += gb * np.array([sol.te[1], -sol.te[0]])
+    if wake.m:
+        p += np.array([np.sum(wake.gamma * wake.pos[:, 1]), -np.sum(wake.gamma * wake.pos[:, 0])])
+    p += wg * np.array([wm[1], -wm[0]])
     return rho * p
 
 
 @njit(cache=True, error_model="numpy")
-def _impulse_kernel(normal, q, mid, length, pos, gamma, wmx, wmy, wg):
+def _impulse_kernel(normal, phi, length, pos, gamma, wmx, wmy, wg, tex, tey, gb):
     """fluid_impulse / rho in one pass (the same sums)."""
     px = 0.0
     py = 0.0
     for i in range(normal.shape[0]):
-        nq = (normal[i, 0] * q[i, 1] - normal[i, 1] * q[i, 0]) * length[i]
-        px += mid[i, 1] * nq
-        py -= mid[i, 0] * nq
+        px -= phi[i] * normal[i, 0] * length[i]
+        py -= phi[i] * normal[i, 1] * length[i]
+    px += gb * tey
+    py -= gb * tex
     for j in range(gamma.shape[0]):
         px += gamma[j] * pos[j, 1]
         py -= gamma[j] * pos[j, 0]
