@@ -174,3 +174,135 @@ def test_sweep_whose_case_file_is_refused_stops_in_one_line(tmp_path, full_disk)
     line = _one_error_line(err)
     assert rc == 3 and "cases" in line and "No space left on device" in line, err
     assert list((out / "cases").glob("*.json")) == [] and _leftovers(out) == []
+
+
+# --------------------------------------------------------------------------------------------
+# 2. Runaway work: refused before any heavy allocation, or announced
+# --------------------------------------------------------------------------------------------
+NAV = ("[waypoints]\npoints = [[0.0, 0.0], [-2.5, 0.3]]\n[body]\nn_panels = 24\n"
+       "[solver]\ndt = 0.01\n")
+
+
+def _refused(tmp_path, *argv, needles=()):
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    rc, out, err = invoke(*argv)
+    line = _one_error_line(err)
+    assert rc == 2, (rc, err)
+    for n in needles:
+        assert n in line, (n, line)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before, "something was written"
+    return line
+
+
+def test_run_refuses_weeks_of_steps(tmp_path):
+    case = tmp_path / "c.toml"
+    case.write_text("[body]\nn_panels = 24\n[solver]\ndt = 1.0\nt_end = 1e6\n")
+    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc",
+             needles=("solver.t_end / solver.dt", "1000000 steps", "--max-steps",
+                      "solver.max_steps", "estimated"))
+
+
+def test_max_steps_is_configurable(tmp_path):
+    case = tmp_path / "c.toml"
+    case.write_text(CASE)  # 3 steps
+    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc", "--max-steps", "2",
+             needles=("3 steps is more than the limit of 2",))
+    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc", "--max-steps", "0",
+             needles=("--max-steps: must be >= 1",))
+    assert invoke("run", case, "-o", tmp_path / "o.nc", "--max-steps", "3")[0] == 0
+    case.write_text(CASE + "max_steps = 3\n")  # the case file's own limit is honoured too
+    assert invoke("run", case, "-o", tmp_path / "o2.nc")[0] == 0
+
+
+def test_huge_panel_counts_are_refused_before_any_allocation(tmp_path):
+    import time
+
+    case = tmp_path / "c.toml"
+    case.write_text("[body]\nn_panels = 4000\n[solver]\ndt = 0.05\nt_end = 0.1\n")
+    t0 = time.perf_counter()
+    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc",
+             needles=("body.n_panels", "4000 panels", "--max-panels 4000"))
+    assert time.perf_counter() - t0 < 5
+    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc", "--max-panels", "2000",
+             needles=("limit of 2000",))
+    nav = tmp_path / "nav.toml"
+    nav.write_text(NAV.replace("n_panels = 24", "n_panels = 1200"))
+    _refused(tmp_path, "navigate", nav, "-o", tmp_path / "nav",
+             needles=("body.n_panels", "--max-panels"))
+
+
+def test_a_huge_dat_file_is_refused_quickly(tmp_path):
+    import time
+
+    import numpy as np
+
+    s = np.linspace(0, 2 * np.pi, 30001)
+    dat = tmp_path / "big.dat"
+    dat.write_text("big\n" + "\n".join(f"{0.5 + 0.5 * np.cos(a):.8f} {0.06 * np.sin(a):.8f}"
+                                       for a in s) + "\n")
+    case = tmp_path / "c.toml"
+    case.write_text('[body]\nshape = "big.dat"\nn_panels = 24\n[solver]\ndt = 0.05\n'
+                    't_end = 0.1\n')
+    t0 = time.perf_counter()
+    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc",
+             needles=("big.dat", "30001 points, more than 5000"))
+    assert time.perf_counter() - t0 < 5
+
+
+def test_navigate_honours_max_steps(tmp_path):
+    nav = tmp_path / "nav.toml"
+    nav.write_text(NAV + "[navigation]\nmax_time_s = 1e7\n")
+    _refused(tmp_path, "navigate", nav, "-o", tmp_path / "nav",
+             needles=("navigation.max_time_s / solver.dt", "1000000000 steps", "--max-steps"))
+
+
+def test_the_navigation_library_honours_max_steps(tmp_path):
+    """max_time_s no longer bypasses solver.max_steps (a 1e7 s limit used to fly on)."""
+    from biofoil.config import ConfigError
+    from biofoil.control.navigation import navigate, prepare_case
+
+    nav = tmp_path / "nav.toml"
+    nav.write_text(NAV + "max_steps = 180\n[navigation]\nmax_time_s = 2.0\n")
+    nc = prepare_case(nav)
+    with pytest.raises(ConfigError, match="200 steps of 0.01 s, more than solver.max_steps"):
+        navigate(nc.case, nc.path, nc.controller, 0.25, 1.0, 2.0)
+
+
+def test_a_long_run_is_announced(tmp_path, monkeypatch):
+    from biofoil.apps import cli_output
+
+    case = tmp_path / "c.toml"
+    case.write_text(CASE)
+    monkeypatch.setattr(cli_output, "LONG_RUN_S", 0.0)
+    rc, out, err = invoke("run", case, "-o", tmp_path / "o.nc", "--json")
+    assert rc == 0 and err.startswith("warning: ") and "estimated" in err
+    assert out.strip().startswith("{")  # --json stays pure
+
+
+def test_the_estimate_matches_the_benchmarks():
+    """docs/performance.md: the 5,000-step reference run takes 13.9 s direct, 2.3 s with the
+    far wake amalgamated; a paper training case (700 deforming steps) 0.30 s."""
+    from biofoil.defaults import estimate_seconds
+
+    assert 13.9 / 2 < estimate_seconds(5000, 40, False, False) < 13.9 * 2
+    assert 2.3 / 2 < estimate_seconds(5000, 40, True, True) < 2.3 * 2
+    assert 0.3 / 2 < estimate_seconds(700, 40, True, True) < 0.3 * 2.5
+    assert estimate_seconds(10**6, 40, False, False) > 86400 * 30
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("--random", "10", "--seed", "-1"), "--seed: must be in 0..2**63-1 (got -1)"),
+    (("--random", "100000000000"), "--random: must be in 1..100000"),
+    (("--paper", "--n-panels", "4000"), "--n-panels: must be an even number in 8..1000"),
+])
+def test_sweep_refuses_bad_counts(tmp_path, args, needle):
+    _refused(tmp_path, "sweep", "-o", tmp_path / "sw", *args, needles=(needle,))
+
+
+def test_tune_refuses_a_nan_gain(tmp_path):
+    import json
+
+    start = tmp_path / "start.json"
+    start.write_text(json.dumps({"gains": {"kp": float("nan")}}))
+    _refused(tmp_path, "tune", "los-pid", "-o", tmp_path / "g.json", "--start", start,
+             needles=("start.json: gains.kp: must be a finite number (got nan)",))

@@ -60,6 +60,45 @@ class PaperDefaults:
 PAPER = PaperDefaults()
 
 
+# Limits on the work one command takes on (docs/assumptions.md, faults); a command-line flag
+# or a case-file key raises each
+MAX_STEPS = 100_000
+"""Simulation steps a `run` or `navigate` takes on unless `--max-steps` or the case file's
+``solver.max_steps`` allows more (100,000 steps of the paper's vehicle: about 10 minutes with
+the far wake amalgamated, hours without)."""
+MAX_PANELS = 1000
+"""Body panels a `run` or `navigate` takes on unless `--max-panels` allows more (the body
+matrices grow as n^2: 4,000 panels took 1.2 GB and 5 minutes before the first step)."""
+MAX_SWEEP_CASES = 100_000
+"""Schedules of one `sweep --random N` (the paper's sweep has 343)."""
+MAX_DAT_POINTS = 5000
+"""Points of a .dat contour (it is re-panelled to ``body.n_panels`` anyway; 30,001 points
+took 2 minutes to check)."""
+
+
+def estimate_seconds(steps: int, n_panels: int, deforming: bool, amalgamated: bool) -> float:
+    """A rough wall time [s] of ``steps`` steps on the development machine of
+    docs/performance.md: the body (95 us a step at 40 panels rigid, 4x deforming, growing as
+    n_panels^2) plus the wake (one vortex shed a step, 4e9 vortex pairs a second; with the far
+    wake amalgamated about 700 vortices stay). Right to a factor of 2 or so."""
+    body = 1e-4 * (n_panels / 40.0) ** 2 * (4.0 if deforming else 1.0) * steps
+    cap = 700 if amalgamated else steps
+    m = min(steps, cap)
+    pairs = m**3 / 3.0 + n_panels * m**2 + max(0, steps - m) * cap * (cap + 2 * n_panels)
+    return body + pairs / 4e9
+
+
+def duration_text(seconds: float) -> str:
+    """``seconds`` as "12 s", "3.5 min", "2.1 h" or "4.0 days"."""
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
 def wrap_angle(a):
     """An angle (or array of angles) [rad] wrapped to [-pi, pi)."""
     return (a + math.pi) % TWO_PI - math.pi

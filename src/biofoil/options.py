@@ -82,6 +82,39 @@ def check_writable(path: Path, directory: bool = False, inputs=()) -> None:
         raise ConfigError(f"{path}: output location {probe} is not writable")
 
 
+def check_cost(case, source, steps: int, steps_key: str, max_steps: int | None = None,
+               max_panels: int | None = None) -> float:
+    """The estimated wall time [s] of ``steps`` steps of ``case`` (:func:`estimate_seconds`),
+    or a ConfigError (exit 2, before any heavy allocation) naming the key when the work is
+    beyond the limits: ``body.n_panels`` above ``max_panels`` (default: MAX_PANELS), or
+    ``steps`` (what ``steps_key`` gives) above ``max_steps`` (default: the case file's
+    ``solver.max_steps`` when it sets one, else MAX_STEPS)."""
+    from .defaults import MAX_PANELS, MAX_STEPS, duration_text, estimate_seconds
+
+    n = case.body.n_panels
+    free = hasattr(case, "vehicle")
+    est = estimate_seconds(steps, n, free, case.solver.amalgamate_far_c > 0)
+    lim = max_panels if max_panels is not None else MAX_PANELS
+    if n > lim:
+        raise ConfigError(f"{source}: body.n_panels: {n} panels is more than the limit of "
+                          f"{lim} (matrices of {8 * 6 * n * n / 1e9:.1f} GB, estimated "
+                          f"{duration_text(est)}); allow it with --max-panels {n}")
+    lim = max_steps if max_steps is not None else (
+        case.solver.max_steps if "max_steps" in case.solver.model_fields_set else MAX_STEPS)
+    if steps > lim:
+        raise ConfigError(f"{source}: {steps_key}: {steps} steps is more than the limit of "
+                          f"{lim} (estimated {duration_text(est)}); allow it with "
+                          f"--max-steps {steps} or solver.max_steps")
+    return est
+
+
+def limit(v: int | None, flag: str) -> int | None:
+    """A ``--max-*`` option: None or >= 1 (a ConfigError otherwise)."""
+    if v is not None and v < 1:
+        raise ConfigError(f"{flag}: must be >= 1 (got {v})")
+    return v
+
+
 class SweepOptions(_Options):
     """``biofoil sweep``: --paper or --random N, the timing of the commands, an optional
     free-swimming base case whose [body]/[vehicle]/[solver] every case takes."""
@@ -113,8 +146,17 @@ class SweepOptions(_Options):
     @field_validator("random")
     @classmethod
     def _random(cls, v: int | None) -> int | None:
-        if v is not None and v < 1:
-            raise ValueError(f"--random: must be >= 1 (got {v})")
+        from .defaults import MAX_SWEEP_CASES
+
+        if v is not None and not 1 <= v <= MAX_SWEEP_CASES:
+            raise ValueError(f"--random: must be in 1..{MAX_SWEEP_CASES} (got {v})")
+        return v
+
+    @field_validator("seed")
+    @classmethod
+    def _seed(cls, v: int) -> int:
+        if not 0 <= v < 2**63:
+            raise ValueError(f"--seed: must be in 0..2**63-1 (got {v})")
         return v
 
     @field_validator("max_deg")
@@ -141,8 +183,10 @@ class SweepOptions(_Options):
     @field_validator("n_panels")
     @classmethod
     def _n_panels(cls, v: int) -> int:
-        if v < 8 or v % 2:
-            raise ValueError(f"--n-panels: must be an even number >= 8 (got {v})")
+        from .defaults import MAX_PANELS
+
+        if not 8 <= v <= MAX_PANELS or v % 2:
+            raise ValueError(f"--n-panels: must be an even number in 8..{MAX_PANELS} (got {v})")
         return v
 
     @model_validator(mode="after")
@@ -243,3 +287,13 @@ class TuneOptions(_Options):
             raise ValueError(f"--rounds must be >= 0 and --workers >= 1 (got {self.rounds}, "
                              f"{self.workers})")
         return self
+
+    @staticmethod
+    def check_gains(gains: dict, source) -> dict:
+        """``gains`` if every one is a finite number, else a ConfigError naming it."""
+        import math
+
+        for k, v in gains.items():
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"{source}: gains.{k}: must be a finite number (got {v!r})")
+        return gains

@@ -15,7 +15,18 @@ import typer
 
 from .. import __version__
 from ..io import json_text
-from .cli_output import Out, check_writable, command, fail, interrupted, run_app, write
+from .cli_output import (
+    MAX_PANELS_HELP,
+    MAX_STEPS_HELP,
+    Out,
+    check_writable,
+    command,
+    cost_warning,
+    fail,
+    interrupted,
+    run_app,
+    write,
+)
 from .cli_output import setup as _setup  # noqa: F401 (tests route warnings through cli._setup)
 from .cli_pipeline import errormap, navigate, sweep, train, train_forward, tune
 
@@ -38,10 +49,13 @@ def _main(version: bool = typer.Option(False, "--version", callback=_version, is
 @command
 def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
         output: Path = typer.Option(..., "-o", "--output", help="NetCDF file to write"),
-        json_out: bool = typer.Option(False, "--json", help="Print a one-object summary")):
+        json_out: bool = typer.Option(False, "--json", help="Print a one-object summary"),
+        max_steps: int | None = typer.Option(None, "--max-steps", help=MAX_STEPS_HELP),
+        max_panels: int | None = typer.Option(None, "--max-panels", help=MAX_PANELS_HELP)):
     """Run a case file and write its NetCDF time history."""
     from ..config import ConfigError, FreeCase, NavCase, load_case
     from ..io import record_dataset, summary, write_atomic_netcdf
+    from ..options import check_cost, limit
     from ..sim.freeswim import make_vehicle, run_free
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted, make_flow, run_case
 
@@ -51,10 +65,14 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
             raise ConfigError(f"{case_file}: waypoints: a navigation case; fly it with "
                               f"`biofoil navigate {case_file} -o DIR`")
         free = isinstance(case, FreeCase)
+        est = check_cost(case, case_file, round(case.solver.t_end / case.solver.dt),
+                         "solver.t_end / solver.dt", limit(max_steps, "--max-steps"),
+                         limit(max_panels, "--max-panels"))  # before the body's matrices
         flow = make_vehicle(case) if free else make_flow(case)  # geometry errors surface now
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     check_writable(output, inputs=(case_file,))
+    cost_warning(out, est, case_file)
     sv = case.solver
     out.detail(f"{case_file}: {'free-swimming vehicle' if free else 'prescribed motion'}, "
                f"{case.body.n_panels} panels, dt = {sv.dt:g} s, t_end = {sv.t_end:g} s "

@@ -21,6 +21,21 @@ QUIET = typer.Option(False, "--quiet", "-q", help="Errors only: no progress, no 
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Also detail on stderr: resolved "
                        "configuration, per-step or per-case progress, timings, files written")
 
+MAX_STEPS_HELP = ("Refuse more simulation steps than this (default: the case's "
+                  "solver.max_steps if it sets one, else 100000)")
+MAX_PANELS_HELP = "Refuse more body panels than this (default: 1000)"
+LONG_RUN_S = 300.0
+"""A run estimated to take longer than this [s] says so before it starts."""
+
+
+def cost_warning(out, seconds: float, source) -> None:
+    """A warning line (stderr) before work estimated at more than LONG_RUN_S."""
+    from ..defaults import duration_text
+
+    if seconds > LONG_RUN_S:
+        out.warn(f"{source}: estimated {duration_text(seconds)} of wall time (on the 2-core "
+                 "machine of docs/performance.md); Ctrl-C stops it and keeps what it computed")
+
 
 def one_line(msg: object) -> str:
     """``msg`` with its whitespace (newlines included) collapsed: messages are one line."""

@@ -10,7 +10,18 @@ import typer
 
 from ..defaults import PAPER
 from ..io import json_text
-from .cli_output import Out, check_writable, command, fail, interrupted, write, write_failed
+from .cli_output import (
+    MAX_PANELS_HELP,
+    MAX_STEPS_HELP,
+    Out,
+    check_writable,
+    command,
+    cost_warning,
+    fail,
+    interrupted,
+    write,
+    write_failed,
+)
 
 
 @command
@@ -98,19 +109,28 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
              controller: str | None = typer.Option(
                  None, "--controller", help="paper-nn | los-pid | mpc | module:Class "
                                             "(default: the case's navigation.controller)"),
-             json_out: bool = typer.Option(False, "--json", help="Print summary.json")):
+             json_out: bool = typer.Option(False, "--json", help="Print summary.json"),
+             max_steps: int | None = typer.Option(None, "--max-steps", help=MAX_STEPS_HELP),
+             max_panels: int | None = typer.Option(None, "--max-panels",
+                                                   help=MAX_PANELS_HELP)):
     """Navigate the vehicle through the waypoints with a controller (default: the paper's
     network)."""
     import warnings
 
     from ..control.navigation import prepare_case
     from ..io import record_dataset, write_atomic_netcdf
+    from ..options import check_cost, limit
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted
     from .plotting import navigation_plots
 
+    limit(max_steps, "--max-steps")
+    limit(max_panels, "--max-panels")
     nc = prepare_case(case_file, controller, model)
     case, nav, meta = nc.case, nc.case.navigation, nc.meta
+    est = check_cost(case, case_file, round(nav.max_time_s / case.solver.dt),
+                     "navigation.max_time_s / solver.dt", max_steps, max_panels)
     check_writable(output, directory=True)
+    cost_warning(out, est, case_file)
     out.detail(f"{case_file}: {len(case.waypoints.points)} waypoints, path "
                f"{nc.path.length / case.body.chord:.2f} c long; controller {nav.controller}, "
                f"model {nc.model_path or 'shipped'} ({json.dumps(meta.get('hidden'))} hidden, "
@@ -231,7 +251,7 @@ def tune(out: Out, controller: str = typer.Argument(..., help="los-pid | mpc"),
     TuneOptions.check(rounds=rounds, workers=workers)
     start = load_gains(controller, defaults_only=True)
     if start_file is not None:
-        start.update(load_gains(controller, start_file))
+        start.update(TuneOptions.check_gains(load_gains(controller, start_file), start_file))
     check_writable(output, inputs=(start_file,))
     out.detail(f"start {start}; training paths {[tp.name for tp in tuning.TRAINING_PATHS]}")
     doc = tuning.tune(controller, start, output, rounds, workers,

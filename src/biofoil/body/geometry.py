@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..defaults import check_n_panels
+from ..defaults import MAX_DAT_POINTS, check_n_panels
 
 
 class GeometryError(ValueError):
@@ -115,6 +115,9 @@ def read_selig(path: str | Path) -> np.ndarray:
     lines = [ln for ln in lines if ln]
     if not lines:
         raise GeometryError(f"{path}: empty file")
+    if len(lines) > MAX_DAT_POINTS + 1:  # before the O(n^2) checks: 30,001 points took 2 min
+        raise GeometryError(f"{path}: {len(lines) - 1} points, more than {MAX_DAT_POINTS}; "
+                            "thin it out (it is re-panelled to body.n_panels anyway)")
     pts = []
     for lineno, ln in enumerate(lines, start=1):
         parts = ln.replace(",", " ").split()

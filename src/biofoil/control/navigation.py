@@ -183,20 +183,26 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     """Run the procedure on a free-swimming case (its [schedule] is ignored) with any
     controller of the :class:`biofoil.control.controllers.Controller` protocol: ``reset()`` once,
     then ``act(observation(...))`` -> theta_TE command [rad] every ``sampling_s`` [s]. A
-    non-finite command raises :class:`ControllerError`."""
+    non-finite command raises :class:`ControllerError`; a ``max_time_s`` of more than the
+    case's ``solver.max_steps`` steps a ConfigError, before anything is allocated."""
     from ..body.vehicle import Schedule
     from ..sim.clock import Simulation
     from ..sim.freeswim import Swimmer
     from ..sim.record import wake_array
 
+    dt = case.solver.dt
+    n_max = int(round(max_time_s / dt))
+    if n_max > case.solver.max_steps:  # before anything is allocated
+        from ..config import ConfigError
+
+        raise ConfigError(f"navigation.max_time_s: {max_time_s:g} s is {n_max} steps of "
+                          f"{dt:g} s, more than solver.max_steps = {case.solver.max_steps}")
     sw = Swimmer(case)
     c = case.body.chord
     v = case.vehicle
     max_te, max_rate = np.radians(v.max_te_deg), np.radians(v.max_te_rate_deg_s)
-    dt = case.solver.dt
     per = max(1, int(round(sampling_s / dt)))
     lag = max(1, int(round(DT2 / dt)))
-    n_max = int(round(max_time_s / dt))
     controller.reset()
     check_start(path, np.array([sw.state.x, sw.state.y]), c)
     recorders = sw.recorders(every=1)
