@@ -306,3 +306,44 @@ def test_tune_refuses_a_nan_gain(tmp_path):
     start.write_text(json.dumps({"gains": {"kp": float("nan")}}))
     _refused(tmp_path, "tune", "los-pid", "-o", tmp_path / "g.json", "--start", start,
              needles=("start.json: gains.kp: must be a finite number (got nan)",))
+
+
+# --------------------------------------------------------------------------------------------
+# 3. Progress without a terminal
+# --------------------------------------------------------------------------------------------
+def test_progress_lines_without_a_terminal(tmp_path, monkeypatch):
+    """stderr is no terminal here: progress comes as lines (at most every
+    $BIOFOIL_PROGRESS_S seconds, here every step), --json stdout stays one JSON object."""
+    import json
+
+    case = tmp_path / "c.toml"
+    case.write_text(CASE)
+    monkeypatch.setenv("BIOFOIL_PROGRESS_S", "0")
+    rc, out, err = invoke("run", case, "-o", tmp_path / "o.nc", "--json")
+    assert rc == 0 and json.loads(out)["steps_recorded"] == 3
+    lines = err.splitlines()
+    assert lines and all(ln.startswith("progress: run c.toml: ") for ln in lines), err
+    assert "3/3 (100 %)" in lines[-1] and "s elapsed" in lines[-1]
+    assert any("left" in ln for ln in lines[:-1])
+    rc, out, err = invoke("run", case, "-o", tmp_path / "o.nc", "-q")
+    assert rc == 0 and err == ""
+
+
+def test_progress_lines_are_spaced_in_time():
+    import contextlib
+
+    from biofoil.apps.cli_output import Out
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        cb = Out().ticker("job", period=3600.0)
+        for k in range(100):
+            cb(k, 100)
+    assert err.getvalue() == ""  # none within the first hour
+
+
+def test_sweep_progress_without_a_terminal(tmp_path, monkeypatch):
+    monkeypatch.setenv("BIOFOIL_PROGRESS_S", "0")
+    rc, _, err = invoke(*SWEEP, "-o", tmp_path / "sw")
+    assert rc == 0, err
+    assert "progress: sweep simulations: 1/1 (100 %)" in err

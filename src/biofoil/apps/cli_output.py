@@ -95,10 +95,14 @@ class Out:
     def progress(self, fn, label: str, every_case: bool = False):
         """``fn(cb)`` with a (k, n) progress callback: a bar on a terminal (``every_case``: kept
         on screen, with the elapsed time), else --verbose lines (``every_case``: each finished
-        case; otherwise every tenth of the way), else None."""
-        if self.quiet or not sys.stderr.isatty():
+        case; otherwise every tenth of the way), else (no terminal, a log or a pipe) a
+        ``progress:`` line on stderr at most every PROGRESS_S seconds
+        (:meth:`ticker`); nothing with --quiet."""
+        if self.quiet:
+            return fn(None)
+        if not sys.stderr.isatty():
             if not self.verbose:
-                return fn(None)
+                return fn(self.ticker(label))
             if every_case:
                 return fn(lambda k, n: self.detail(f"{label}: {k}/{n} done"))
             last = [-1]
@@ -118,6 +122,40 @@ class Out:
                       "{task.completed}/{task.total}", *cols, transient=not every_case) as bar:
             task = bar.add_task("sweep" if every_case else label, total=None)
             return fn(lambda k, n: bar.update(task, completed=k, total=n))
+
+
+    def ticker(self, label: str, period: float | None = None):
+        """A (k, n) progress callback printing ``progress: LABEL: k/n (p %), elapsed, left``
+        on stderr when ``period`` [s] (default: $BIOFOIL_PROGRESS_S, else PROGRESS_S) has
+        passed since the last line (or the start) and k has moved."""
+        import os
+
+        if period is None:
+            try:
+                period = float(os.environ.get("BIOFOIL_PROGRESS_S", PROGRESS_S))
+            except ValueError:
+                period = PROGRESS_S
+        t0 = time.perf_counter()
+        last = {"t": t0, "k": None}
+
+        def cb(k, n):
+            now = time.perf_counter()
+            if k == last["k"] or now - last["t"] < period:
+                return
+            last.update(t=now, k=k)
+            msg = f"progress: {label}: {k}/{n}" if n else f"progress: {label}: {k}"
+            if n:
+                msg += f" ({100 * k / n:.0f} %)"
+            msg += f", {now - t0:.0f} s elapsed"
+            if n and 0 < k < n:
+                msg += f", about {(now - t0) * (n - k) / k:.0f} s left"
+            typer.echo(msg, err=True)
+
+        return cb
+
+
+PROGRESS_S = 30.0
+"""Without a terminal, a progress line at most this often [s] ($BIOFOIL_PROGRESS_S)."""
 
 
 def setup(quiet: bool, verbose: bool) -> Out:
