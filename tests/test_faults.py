@@ -347,3 +347,72 @@ def test_sweep_progress_without_a_terminal(tmp_path, monkeypatch):
     rc, _, err = invoke(*SWEEP, "-o", tmp_path / "sw")
     assert rc == 0, err
     assert "progress: sweep simulations: 1/1 (100 %)" in err
+
+
+# --------------------------------------------------------------------------------------------
+# 4. One run per output directory; stale temporaries
+# --------------------------------------------------------------------------------------------
+HOLD = """import sys, time
+from biofoil.io import directory_lock
+with directory_lock(sys.argv[1], "test holder"):
+    print("locked", flush=True)
+    time.sleep(60)
+"""
+
+
+def test_a_second_sweep_into_a_busy_directory_is_refused(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "sw"
+    holder = subprocess.Popen([sys.executable, "-c", HOLD, str(out)], stdout=subprocess.PIPE,
+                              text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        rc, _, err = invoke(*SWEEP, "-o", out)
+        line = _one_error_line(err)
+        assert rc == 2 and f"process {holder.pid} (test holder)" in line, err
+        assert "in use by another run" in line
+        assert [p.name for p in out.iterdir()] == [".biofoil.lock"]  # nothing else written
+    finally:
+        holder.send_signal(signal.SIGKILL)  # the kernel drops the lock of a killed holder
+        holder.wait()
+    rc, _, err = invoke(*SWEEP, "-o", out)
+    assert rc == 0, err
+    assert not (out / ".biofoil.lock").exists()  # released at the end
+
+
+def test_the_lock_is_one_per_directory(tmp_path):
+    from biofoil.config import ConfigError
+    from biofoil.io import directory_lock
+
+    with directory_lock(tmp_path / "a"):
+        with pytest.raises(ConfigError, match=f"process {os.getpid()}"):
+            with directory_lock(tmp_path / "a"):
+                pass
+        with directory_lock(tmp_path / "b"):  # another directory is free
+            pass
+    with directory_lock(tmp_path / "a"):  # free again
+        pass
+
+
+def test_only_provably_stale_temporaries_are_removed(tmp_path):
+    """A temporary names its writer's process: a dead writer's is removed at the next run's
+    start, a live one's (another run writing there) is left alone."""
+    import subprocess
+    import sys
+
+    from biofoil.io import atomic_path
+    from biofoil.studies import batch
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    with atomic_path(tmp_path / "x.json", ".json") as live:
+        assert live.name.startswith(f".tmp-{os.getpid()}-")
+        stale = tmp_path / f".tmp-{dead}-abcd.json"
+        stale.write_text("{")
+        legacy = tmp_path / ".tmp-abcd.json"
+        legacy.write_text("{")
+        assert sorted(batch.remove_stale(tmp_path)) == sorted([stale, legacy])
+        assert live.exists() and not stale.exists() and not legacy.exists()

@@ -44,6 +44,16 @@ _VARS = {
     "n_vortices": ("1", "number of shed vortices before the step"),
     "wake_fallback": ("1", "1 where the wake-panel iteration found no fixed point and the "
                       "kinematic wake panel was used"),
+    "te_pressure_jump": ("1", "|Cp_0 - Cp_N-1| / max |Cp|: residual pressure jump across the "
+                         "trailing edge (Eq. 2 against Eq. 5)"),
+}
+
+_ENERGY = {
+    "kinetic_energy_body": "kinetic energy of the rigid body, translation and rotation",
+    "kinetic_energy_fluid": "kinetic energy of the fluid bound to the body, -(rho/2) closed "
+                            "integral of phi V.n ds x span (the free wake's own energy excluded)",
+    "work_deformation": "work of the deforming surface on the fluid since the first instant, "
+                        "-closed integral of p (V - V_rigid).n ds dt x span",
 }
 
 
@@ -103,6 +113,9 @@ def _vehicle_variables(ds, rec) -> None:
         ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float),
                  {"units": "N s", "long_name": f"total impulse of body plus fluid (wake "
                   f"included), inertial {k[-1]}; conserved for a free body"})
+    for k, long in _ENERGY.items():
+        ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float), {"units": "J",
+                 "long_name": long})
     span = rec.span
     for k, long in (("fx", "pressure force on the vehicle, inertial x (per-span force x span)"),
                     ("fy", "pressure force on the vehicle, inertial y (per-span force x span)")):
@@ -192,6 +205,60 @@ def atomic_path(path: str | Path, suffix: str = ""):
             os.unlink(tmp)
 
 
+LOCK_NAME = ".biofoil.lock"
+"""The lock file of an output directory (:func:`directory_lock`)."""
+
+
+@contextmanager
+def directory_lock(folder: str | Path, command: str = "biofoil"):
+    """Hold ``folder``'s lock (created with the folder if missing) for the block: one run at
+    a time writes into an output directory. A second one raises a ConfigError naming the
+    holder's process id. The lock is an ``flock`` on ``folder/.biofoil.lock``: the kernel
+    drops it when its holder dies (even by SIGKILL), so a killed run never leaves it
+    stale; the file is removed on release."""
+    import fcntl
+
+    from .config import ConfigError
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lock = folder / LOCK_NAME
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 200).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise ConfigError(f"{folder}: in use by another run (process {holder}, lock "
+                              f"{lock}); wait for it to finish or choose another output "
+                              "directory") from None
+        try:  # the file may have been removed by its last holder between open and flock
+            same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()} ({command})\n".encode())
+        yield lock
+    finally:
+        try:
+            os.unlink(lock)
+        except FileNotFoundError:
+            pass
+        os.close(fd)  # releases the flock
+
+
+def tmp_owner(name: str) -> int | None:
+    """The process id in a temporary's name ``.tmp-<pid>-...`` (None: none in it)."""
+    rest = name[len(TMP_PREFIX):] if name.startswith(TMP_PREFIX) else ""
+    pid, sep, _ = rest.partition("-")
+    return int(pid) if sep and pid.isdigit() else None
+
+
 def write_bytes_atomic(path: str | Path, data, suffix: str = "", fsync: bool = False) -> Path:
     """Write ``data`` (bytes) to ``path`` atomically (:func:`atomic_path`)."""
     with atomic_path(path, suffix) as tmp, tmp.open("wb") as fh:
@@ -225,7 +292,25 @@ def write_atomic_netcdf(ds, path: str | Path) -> Path:
     file is made in memory and written by plain file calls: HDF5 never writes to the disk
     itself, so a full disk is one :class:`WriteError` (HDF5 failing mid-file used to crash
     the interpreter at exit)."""
-    return write_bytes_atomic(path, bytes(ds.to_netcdf(engine="h5netcdf")), ".nc")
+    return write_bytes_atomic(path, netcdf_bytes(ds), ".nc")
+
+
+def netcdf_bytes(ds) -> bytes:
+    """``ds`` as the bytes of a NetCDF-4 file (h5netcdf), made in memory. The store is opened
+    with HDF5's own lock: ``ds.to_netcdf()`` to memory asks a running Dask client for a lock
+    named after its buffer, which the scheduler does not know."""
+    import io
+
+    from xarray.backends import H5NetCDFStore
+    from xarray.backends.locks import HDF5_LOCK
+
+    buf = io.BytesIO()
+    store = H5NetCDFStore.open(buf, mode="w", lock=HDF5_LOCK)
+    try:
+        ds.dump_to_store(store)
+    finally:
+        store.close()
+    return buf.getvalue()
 
 
 def save_figure(fig, path: str | Path, **savefig_options) -> Path:

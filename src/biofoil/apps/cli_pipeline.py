@@ -49,7 +49,9 @@ def sweep(out: Out,
     import os
     from concurrent.futures.process import BrokenProcessPool
 
+    from ..io import directory_lock
     from ..options import SweepOptions
+    from ..studies import batch
     from ..studies import sweep as sw
 
     if status_dir is not None:
@@ -70,13 +72,16 @@ def sweep(out: Out,
     kept = (f"finished cases are kept in {output}; free some space and re-run the same "
             "command to resume")
     try:
-        res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler, cb,
-                                                   sw.provenance(o)), "sweep simulations",
-                           every_case=True)
-        if res["rows"]:
-            from .plotting import sweep_plot
+        batch.check_scheduler(scheduler)  # before the lock creates the directory
+        with directory_lock(output, "biofoil sweep"):
+            batch.remove_stale(output)
+            res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler,
+                                                       cb, sw.provenance(o)),
+                               "sweep simulations", every_case=True)
+            if res["rows"]:
+                from .plotting import sweep_plot
 
-            sweep_plot(output)
+                sweep_plot(output)
     except OSError as exc:  # a full disk: one line, what finished is kept
         write_failed(exc, kept)
     except BrokenProcessPool:
@@ -281,7 +286,9 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
              scheduler: str | None = typer.Option(None, "--scheduler"),
              dt: float = typer.Option(PAPER.dt, "--dt")):
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
+    from ..io import directory_lock
     from ..options import ErrormapOptions
+    from ..studies import batch
     from ..studies import errormap as em
     from ..studies.comparison import write_comparison
     from .plotting import errormap_plots
@@ -301,14 +308,16 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
     if n_reused:
         out.info(f"reusing {n_reused} of {len(runs)} finished runs in {output}")
     try:
-        rows = out.progress(lambda cb: em.run_errormap(runs, output, workers, scheduler,
-                                                       str(model) if model else None, cb,
-                                                       str(forward_model) if forward_model
-                                                       else None), "errormap runs",
-                            every_case=True)
-        errormap_plots([r for r in rows if "case" not in r], output)
-        if len(ctrls) > 1:
-            write_comparison(rows, output)
+        batch.check_scheduler(scheduler)  # before the lock creates the directory
+        with directory_lock(output, "biofoil errormap"):
+            batch.remove_stale(output)
+            rows = out.progress(lambda cb: em.run_errormap(
+                runs, output, workers, scheduler, str(model) if model else None, cb,
+                str(forward_model) if forward_model else None), "errormap runs",
+                every_case=True)
+            errormap_plots([r for r in rows if "case" not in r], output)
+            if len(ctrls) > 1:
+                write_comparison(rows, output)
     except KeyboardInterrupt as exc:  # the tables of the finished runs are written
         interrupted(exc, f"finished runs are kept in {output} (errormap.csv holds them); "
                          "re-run the same command to resume")

@@ -4,9 +4,10 @@ cluster, with a progress callback.
 
 A job with a ``path`` is resumable: its result (a JSON record) is written there atomically
 (a temporary in the same folder, fsync, one rename) with a checksum, so a killed run leaves
-either a finished file or a stale ``.tmp-*`` temporary, never a half-written result. On a
-rerun the stale temporaries are removed, finished jobs are skipped and failed, missing,
-half-written or corrupted ones are run again. A job without a path just returns its result.
+either a finished file or a stale ``.tmp-<pid>-*`` temporary, never a half-written result.
+On a rerun the stale temporaries (their writer's process gone) are removed, finished jobs
+are skipped and failed, missing, half-written or corrupted ones are run again. A job without
+a path just returns its result.
 
 Workers (:func:`init_worker`) run single-threaded kernels and BLAS; local pool workers leave
 Ctrl-C to the parent, and on an error or an interrupt the parent stops them (none outlives
@@ -76,10 +77,20 @@ def finished_ok(path: Path) -> bool:
     return rec is not None and rec.get("status") == "ok"
 
 
-def remove_stale(folder: str | Path) -> None:
-    """Remove the temporaries (``.tmp-*``) a killed run's atomic writes left in ``folder``."""
+def remove_stale(folder: str | Path) -> list[Path]:
+    """Remove the temporaries (``.tmp-*``) a killed run's atomic writes left in ``folder``
+    and return them: only those provably stale, whose writer (the process id in the name,
+    :func:`biofoil.io.tmp_owner`) is gone; a live process's are left alone. A temporary
+    without a process id in its name (an older biofoil's) counts as stale."""
+    from ..io import tmp_owner
+
+    gone = []
     for stale in Path(folder).glob(".tmp-*"):
-        stale.unlink(missing_ok=True)
+        pid = tmp_owner(stale.name)
+        if pid is None or not pid_alive(pid):
+            stale.unlink(missing_ok=True)
+            gone.append(stale)
+    return gone
 
 
 # --------------------------------------------------------------------------------------------
