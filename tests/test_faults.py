@@ -416,3 +416,29 @@ def test_only_provably_stale_temporaries_are_removed(tmp_path):
         legacy.write_text("{")
         assert sorted(batch.remove_stale(tmp_path)) == sorted([stale, legacy])
         assert live.exists() and not stale.exists() and not legacy.exists()
+
+
+# --------------------------------------------------------------------------------------------
+# 5. .dat files: found beside the case file, contours checked
+# --------------------------------------------------------------------------------------------
+def _naca_dat(path: Path, title: str = "naca 0012", n: int = 40) -> Path:
+    from biofoil.body.geometry import naca4
+
+    p = naca4("0012", n)
+    path.write_text(title + "\n" + "\n".join(f"{x:.7f} {y:.7f}" for x, y in p) + "\n")
+    return path
+
+
+def test_a_relative_dat_is_read_beside_the_case_file(tmp_path, monkeypatch):
+    """Not from the working folder: a .dat of that name there is ignored."""
+    (tmp_path / "cases").mkdir()
+    case = tmp_path / "cases" / "c.toml"
+    case.write_text('[body]\nshape = "foil.dat"\nn_panels = 24\n[solver]\ndt = 0.05\n'
+                    't_end = 0.1\n')
+    _naca_dat(tmp_path / "foil.dat")  # in the working folder only
+    monkeypatch.chdir(tmp_path)
+    line = _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc",
+                    needles=("body.shape", "'foil.dat' not found", str(tmp_path / "cases")))
+    assert "beside the case file" in line
+    _naca_dat(tmp_path / "cases" / "foil.dat")
+    assert invoke("run", case, "-o", tmp_path / "o.nc")[0] == 0

@@ -414,14 +414,17 @@ def load_toml(path: str | Path) -> dict[str, Any]:
 
 
 def load_case(path: str | Path) -> Case | FreeCase | NavCase:
-    """Load and validate a case file. Relative ``.dat`` shape paths are resolved against the
-    case file's folder."""
+    """Load and validate a case file. A relative ``.dat`` shape path is read beside the case
+    file (never from the working folder); a missing one is a ConfigError naming body.shape."""
     data = load_toml(path)
     body = data.get("body")
     if isinstance(body, dict) and isinstance(body.get("shape"), str):
-        shp = body["shape"]
-        if shp.lower().endswith(".dat") and not Path(shp).is_absolute():
-            cand = Path(path).parent / shp
-            if cand.exists():
-                body["shape"] = str(cand)
+        shp = body["shape"].strip()
+        if shp.lower().endswith(".dat"):
+            dat = Path(shp).expanduser()
+            dat = dat if dat.is_absolute() else Path(path).parent / dat
+            if not dat.exists():
+                raise ConfigError(f"{path}: body.shape: {shp!r} not found (looked for {dat}; "
+                                  "a relative path is read beside the case file)")
+            body["shape"] = str(dat)
     return parse_case(data, str(path))
