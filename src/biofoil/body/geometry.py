@@ -104,7 +104,9 @@ def read_selig(path: str | Path) -> np.ndarray:
     """Read a Selig-format file: a title line, then ``x y`` pairs TE->upper->LE->lower->TE.
 
     Returns the raw closed point list in file order (last point repeated if the file leaves
-    the contour open). Raises GeometryError naming the file and the problem.
+    the contour open). Raises GeometryError naming the file and the problem. A first line of
+    two numbers is the title unless it lies within the other points' bounding box (a file
+    without a title): a numeric title ("63 215") is never read as a point.
     """
     path = Path(path)
     try:
@@ -119,6 +121,7 @@ def read_selig(path: str | Path) -> np.ndarray:
         raise GeometryError(f"{path}: {len(lines) - 1} points, more than {MAX_DAT_POINTS}; "
                             "thin it out (it is re-panelled to body.n_panels anyway)")
     pts = []
+    first_numeric = False
     for lineno, ln in enumerate(lines, start=1):
         parts = ln.replace(",", " ").split()
         try:
@@ -131,7 +134,14 @@ def read_selig(path: str | Path) -> np.ndarray:
             if lineno == 1:
                 continue
             raise GeometryError(f"{path}: line {lineno}: expected two numbers, got {ln!r}")
+        first_numeric = first_numeric or lineno == 1
         pts.append(vals)
+    if first_numeric and len(pts) > 2:
+        rest = np.asarray(pts[1:], dtype=float)
+        lo, hi = rest.min(axis=0), rest.max(axis=0)
+        pad = 0.01 * max(np.ptp(rest[:, 0]), np.ptp(rest[:, 1]))
+        if np.any(np.asarray(pts[0]) < lo - pad) or np.any(np.asarray(pts[0]) > hi + pad):
+            pts = pts[1:]  # a numeric title line
     p = np.asarray(pts, dtype=float)
     if len(p) < 8:
         raise GeometryError(f"{path}: needs at least 8 points, found {len(p)}")
@@ -167,8 +177,9 @@ def normalise_contour(points: np.ndarray, name: str = "contour") -> np.ndarray:
     area = 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
     if abs(area) <= 1e-9 * scale**2:
         raise GeometryError(f"{name}: zero-area contour")
-    if _self_intersects(p):
-        raise GeometryError(f"{name}: self-intersecting contour")
+    defect = contour_defect(p)
+    if defect is not None:
+        raise GeometryError(f"{name}: self-intersecting contour ({defect})")
     if area > 0:  # counter-clockwise -> reverse to clockwise
         p = p[::-1]
     i_le = int(np.argmin(p[:, 0]))
@@ -186,23 +197,56 @@ def normalise_contour(points: np.ndarray, name: str = "contour") -> np.ndarray:
 
 
 def _self_intersects(p: np.ndarray) -> bool:
-    """True if any two non-adjacent edges of the closed polygon ``p`` (open list) cross."""
+    """True if two edges of the closed polygon ``p`` (open list) cross, touch or overlap
+    (:func:`contour_defect`)."""
+    return contour_defect(p) is not None
+
+
+def contour_defect(p: np.ndarray, rel_tol: float = 1e-9) -> str | None:
+    """What makes the closed polygon ``p`` (open list of distinct consecutive points) no
+    simple contour, or None: two non-adjacent edges that cross, touch (a point on the other
+    edge: a repeated point, a pinch) or overlap collinearly, or two adjacent edges folding
+    back along each other (collinear, opposite directions: a zero-width spike). Distances
+    below ``rel_tol`` x the contour's size count as zero. Straight runs of collinear points
+    going on in one direction are a valid contour (a flat side)."""
     n = len(p)
     a = p
     b = np.roll(p, -1, axis=0)
+    seg = b - a
+    scale = max(np.ptp(p[:, 0]), np.ptp(p[:, 1]))
+    tol = rel_tol * scale
+    lens = np.hypot(seg[:, 0], seg[:, 1])
+    nxt = np.roll(seg, -1, axis=0)
+    fold = (np.abs(_cross(seg, nxt)) <= tol * np.roll(lens, -1)) & (np.sum(seg * nxt, 1) < 0)
+    if np.any(fold):
+        i = int(np.argmax(fold))
+        return f"edges {i} and {(i + 1) % n} fold back along each other at point {(i + 1) % n}"
+    lo, hi = np.minimum(a, b) - tol, np.maximum(a, b) + tol
     for i in range(n):
         j = np.arange(i + 2, n)
         if i == 0:
             j = j[j != n - 1]
         if len(j) == 0:
             continue
-        d1 = _cross(b[i] - a[i], a[j] - a[i])
-        d2 = _cross(b[i] - a[i], b[j] - a[i])
-        d3 = _cross(b[j] - a[j], a[i] - a[j])
-        d4 = _cross(b[j] - a[j], b[i] - a[j])
-        if np.any((d1 * d2 < 0) & (d3 * d4 < 0)):
-            return True
-    return False
+        j = j[np.all(lo[j] <= hi[i], axis=1) & np.all(hi[j] >= lo[i], axis=1)]  # boxes meet
+        if len(j) == 0:
+            continue
+        d1 = _cross(seg[i], a[j] - a[i])
+        d2 = _cross(seg[i], b[j] - a[i])
+        d3 = _cross(seg[j], a[i] - a[j])
+        d4 = _cross(seg[j], b[i] - a[j])
+        cross = (d1 * d2 < 0) & (d3 * d4 < 0)
+        if np.any(cross):
+            return f"edges {i} and {int(j[np.argmax(cross)])} cross"
+
+        def on(d, q, k, lk):  # q on edge k (lk: its length), within the tolerance
+            return (np.abs(d) <= tol * lk) & np.all((lo[k] <= q) & (q <= hi[k]), axis=-1)
+
+        touch = (on(d1, a[j], i, lens[i]) | on(d2, b[j], i, lens[i])
+                 | on(d3, a[i], j, lens[j]) | on(d4, b[i], j, lens[j]))
+        if np.any(touch):
+            return f"edges {i} and {int(j[np.argmax(touch)])} touch or overlap"
+    return None
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
