@@ -120,7 +120,7 @@ def test_truncates_at_max_time():
 
 def test_reward_is_the_documented_formula():
     env = WaypointEnv(TINY, path=STRAIGHT, control_interval_s=0.05, speed_c=1.5,
-                      rate_weight=0.3)
+                      rate_weight=0.3, ramp="interval")
     env.reset(seed=0)
     sw = env.swimmer
     env.step([0.2])

@@ -243,6 +243,9 @@ class Initial(_Strict):
 class TESchedule(_Strict):
     times: list[float] = Field(default_factory=lambda: [0.0])
     theta_te_deg: list[float] = Field(default_factory=lambda: [0.0])
+    # "linear" (the paper's Fig. 7) or "smooth" (C2 quintic ramps, at rest at each knot;
+    # body.schedule): peak rate 15/8 of the linear ramp's, within max_te_rate_deg_s
+    ramp: Literal["linear", "smooth"] = "linear"
 
     @model_validator(mode="after")
     def _shape(self):
@@ -285,11 +288,14 @@ class FreeCase(_Strict):
             if abs(ang) > lim + 1e-12:
                 raise ValueError(f"schedule.theta_te_deg: {math.degrees(ang):g} deg at t = {t:g}"
                                  f" s exceeds max_te_deg = {v.max_te_deg:g}")
+        peak = 15.0 / 8.0 if self.schedule.ramp == "smooth" else 1.0  # body.schedule
         for i in range(len(a) - 1):
             dt = self.schedule.times[i + 1] - self.schedule.times[i]
-            rate = abs(self.schedule.theta_te_deg[i + 1] - self.schedule.theta_te_deg[i]) / dt
+            rate = peak * abs(self.schedule.theta_te_deg[i + 1]
+                              - self.schedule.theta_te_deg[i]) / dt
             if rate > v.max_te_rate_deg_s * (1 + 1e-12):
-                raise ValueError(f"schedule: rate {rate:g} deg/s between t = "
+                what = ("schedule.ramp = 'smooth': peak rate" if peak > 1 else "schedule: rate")
+                raise ValueError(f"{what} {rate:g} deg/s between t = "
                                  f"{self.schedule.times[i]:g} and {self.schedule.times[i + 1]:g}"
                                  f" s exceeds max_te_rate_deg_s = {v.max_te_rate_deg_s:g}")
         return self
@@ -329,6 +335,9 @@ class Navigation(_Strict):
     controller_options: dict[str, float] = Field(default_factory=dict)  # e.g. {kp = 1.2}
     max_time_s: PosFloat = 60.0
     model: str | None = None          # the controller's model file; default: the shipped one
+    # the tail's way to each command: "smooth" (C2, body.schedule.smooth_command) or "linear"
+    # (the paper's ramps, as in its training data and error study)
+    ramp: Literal["linear", "smooth"] = "smooth"
 
     @field_validator("controller")
     @classmethod

@@ -44,6 +44,16 @@ _VARS = {
     "n_vortices": ("1", "number of shed vortices before the step"),
     "wake_fallback": ("1", "1 where the wake-panel iteration found no fixed point and the "
                       "kinematic wake panel was used"),
+    "te_pressure_jump": ("1", "|Cp_0 - Cp_N-1| / max |Cp|: residual pressure jump across the "
+                         "trailing edge (Eq. 2 against Eq. 5)"),
+}
+
+_ENERGY = {
+    "kinetic_energy_body": "kinetic energy of the rigid body, translation and rotation",
+    "kinetic_energy_fluid": "kinetic energy of the fluid bound to the body, -(rho/2) closed "
+                            "integral of phi V.n ds x span (the free wake's own energy excluded)",
+    "work_deformation": "work of the deforming surface on the fluid since the first instant, "
+                        "closed integral of p (V - V_rigid).n ds dt x span",
 }
 
 
@@ -103,6 +113,9 @@ def _vehicle_variables(ds, rec) -> None:
         ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float),
                  {"units": "N s", "long_name": f"total impulse of body plus fluid (wake "
                   f"included), inertial {k[-1]}; conserved for a free body"})
+    for k, long in _ENERGY.items():
+        ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float), {"units": "J",
+                 "long_name": long})
     span = rec.span
     for k, long in (("fx", "pressure force on the vehicle, inertial x (per-span force x span)"),
                     ("fy", "pressure force on the vehicle, inertial y (per-span force x span)")):

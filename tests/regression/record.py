@@ -11,6 +11,8 @@ Deliberate changes since the set was first recorded (before the restructuring, 5
 * issue [fidelity] 6: the shipped paper network re-chosen by a held-out split by case ((5, 5)
   hidden nodes instead of (20, 20)): navigate_square, errormap_short and errormap_full were
   re-recorded with it (the square's rms error 0.03798 -> 0.03515 c). Nothing else changed.
+* issue [fidelity] 5: navigation and the Gym env default to smooth (C2) trailing-edge ramps:
+  navigate_square and env_rollout re-recorded (the error map keeps the paper's linear ramps).
 
 The quick set is reproduced by ``tests/regression/test_regression.py`` (compiled path to 1e-10
 relative, NumPy path to 1e-9 on a subset). Every figure is produced through the public

@@ -37,10 +37,13 @@ than the closest point, or the path end (line-of-sight guidance). The paper's po
 whose coordinate along the nose is V * Delta_T) is not used: its forward coordinate is fixed
 by construction and would carry no information.
 
-Action: Box([-1], [1]) float32; a * max_te is the trailing-edge command. With ramp="interval"
-(the default, as ``navigation.navigate``) it is reached from the present angle by a linear ramp
-over max(control_interval_s, |change| / max_rate); with ramp="max-rate" at the rate limit, then
-held (cheaper: the body matrices are rebuilt only while the shape changes). The solver then
+Action: Box([-1], [1]) float32; a * max_te is the trailing-edge command. With ramp="smooth"
+(the default, as ``navigation.navigate``) it is reached from the present angle, rate and
+acceleration by a C2 ramp (body.schedule.smooth_command) over the shortest duration of at
+least control_interval_s within the rate limit; with ramp="interval" by a linear ramp over
+max(control_interval_s, |change| / max_rate) (the paper's ramps); with ramp="max-rate" linearly
+at the rate limit, then held (cheaper: the body matrices are rebuilt only while the shape
+changes). The solver then
 steps to the next control instant (round(control_interval_s / dt) steps).
 
 Reward per control interval [t0, t1], with e and theta_TE taken at its end:
@@ -69,7 +72,7 @@ from ..defaults import PAPER, wrap_angle
 
 ENV_ID = "biofoil/Waypoint-v0"
 PATH_FAMILIES = ("arc", "waypoints")
-RAMPS = ("interval", "max-rate")
+RAMPS = ("smooth", "interval", "max-rate")
 
 OBS_NAMES = ("cross_track_c", "ahead_x_c", "ahead_y_c", "speed_c", "heading_error_pi",
              "theta_te", "theta_te_rate", "yaw_rate_pi")
@@ -155,7 +158,7 @@ class WaypointEnv(gym.Env):
                  path_family: str | Sequence[str] = PATH_FAMILIES,
                  path_length_c=(8.0, 20.0), radius_c=(3.0, 32.0), rate_weight: float = 0.1,
                  diverge_penalty: float = 50.0, max_time_s: float | None = None,
-                 ramp: str = "interval", max_error_c: float | None = None,
+                 ramp: str = "smooth", max_error_c: float | None = None,
                  render_mode: str | None = None, render_size: tuple[int, int] = (480, 480)):
         given = case is not None
         if case is None:
@@ -284,7 +287,7 @@ class WaypointEnv(gym.Env):
         """One control interval: ramp the trailing edge toward action * max_te, step the
         solver to the next control instant (or the path end, or a divergence). Returns
         (observation, reward, terminated, truncated, info)."""
-        from ..body.vehicle import Schedule
+        from ..body.schedule import Schedule, smooth_command
         from ..sim.simulation import SimulationDiverged
 
         if self.swimmer is None:
@@ -297,10 +300,14 @@ class WaypointEnv(gym.Env):
         sw, c = self.swimmer, self.chord
         cmd, now, t0 = a * self.max_te, sw.theta_te(), sw.t
         ramp = abs(cmd - now) / self.max_rate
-        if self.ramp == "interval":
-            ramp = max(self.control_interval_s, ramp)
-        sw.command(Schedule((t0, t0 + ramp), (now, cmd)) if ramp > 0
-                   else Schedule((t0,), (now,)))
+        if self.ramp == "smooth":
+            sw.command(smooth_command(t0, now, sw.schedule.rate(t0), sw.schedule.accel(t0),
+                                      cmd, self.control_interval_s, self.max_rate))
+        else:
+            if self.ramp == "interval":
+                ramp = max(self.control_interval_s, ramp)
+            sw.command(Schedule((t0, t0 + ramp), (now, cmd)) if ramp > 0
+                       else Schedule((t0,), (now,)))
         try:
             self._sim.run(self.n_sub)
         except SimulationDiverged as exc:

@@ -26,6 +26,9 @@ from scipy.interpolate import CubicSpline
 
 from ..defaults import PAPER, check_n_panels
 from .geometry import GeometryError, naca4_thickness
+from .schedule import Schedule
+
+__all__ = ["Schedule", "VertebraBody", "paper_schedule"]
 
 
 def ramp5(xi: np.ndarray) -> np.ndarray:
@@ -152,47 +155,6 @@ class VertebraBody:
         p = self.contour(theta_te)
         x, y = p[:, 0], p[:, 1]
         return float(-0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """Trailing-edge command: knots (times [s], angles [rad]) with linear ramps between them,
-    the first angle held before the first knot and the last after the last (Fig. 7)."""
-
-    times: tuple[float, ...] = (0.0,)
-    angles: tuple[float, ...] = (0.0,)
-
-    def __post_init__(self):
-        if len(self.times) != len(self.angles) or not self.times:
-            raise ValueError("schedule: times and angles must have the same non-zero length")
-        if np.any(np.diff(self.times) <= 0):
-            raise ValueError("schedule: times must be strictly increasing")
-
-    def angle(self, t: float) -> float:
-        return float(np.interp(t, self.times, self.angles))
-
-    def rate(self, t: float) -> float:
-        """Deflection rate [rad/s] on the ramp containing t (right-continuous)."""
-        tk = np.asarray(self.times)
-        i = int(np.searchsorted(tk, t, side="right")) - 1
-        if i < 0 or i >= len(tk) - 1:
-            return 0.0
-        return float((self.angles[i + 1] - self.angles[i]) / (tk[i + 1] - tk[i]))
-
-    def check_limits(self, max_angle: float, max_rate: float) -> str:
-        """Empty string if within limits, else what breaks them."""
-        a = np.asarray(self.angles)
-        if np.any(np.abs(a) > max_angle + 1e-12):
-            i = int(np.argmax(np.abs(a)))
-            return (f"angle {np.degrees(a[i]):.6g} deg at t = {self.times[i]:g} s exceeds "
-                    f"+-{np.degrees(max_angle):.6g} deg")
-        if len(a) > 1:
-            r = np.diff(a) / np.diff(self.times)
-            if np.any(np.abs(r) > max_rate * (1 + 1e-12)):
-                i = int(np.argmax(np.abs(r)))
-                return (f"rate {np.degrees(r[i]):.6g} deg/s between t = {self.times[i]:g} and "
-                        f"{self.times[i + 1]:g} s exceeds {np.degrees(max_rate):.6g} deg/s")
-        return ""
 
 
 def paper_schedule(prev_deg: float, cur_deg: float, next_deg: float,

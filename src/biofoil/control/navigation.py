@@ -179,13 +179,18 @@ class NavResult:
 
 
 def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: float,
-             max_time_s: float, progress=None) -> NavResult:
+             max_time_s: float, progress=None, ramp: str | None = None) -> NavResult:
     """Run the procedure on a free-swimming case (its [schedule] is ignored) with any
     controller of the :class:`biofoil.control.controllers.Controller` protocol: ``reset()`` once,
     then ``act(observation(...))`` -> theta_TE command [rad] every ``sampling_s`` [s]. A
     non-finite command raises :class:`ControllerError`; a ``max_time_s`` of more than the
-    case's ``solver.max_steps`` steps a ConfigError, before anything is allocated."""
-    from ..body.vehicle import Schedule
+    case's ``solver.max_steps`` steps a ConfigError, before anything is allocated.
+
+    ``ramp`` (None: the case's navigation.ramp, "smooth" by default): how the tail goes to
+    each command, "linear" over max(Delta_T2, |change| / max rate) (the paper's, as its
+    training data) or "smooth" (body.schedule.smooth_command: C2 from the present angle, rate
+    and acceleration, over the shortest duration >= Delta_T2 within the rate limit)."""
+    from ..body.schedule import Schedule, smooth_command
     from ..sim.clock import Simulation
     from ..sim.freeswim import Swimmer
     from ..sim.record import wake_array
@@ -203,6 +208,8 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     max_te, max_rate = np.radians(v.max_te_deg), np.radians(v.max_te_rate_deg_s)
     per = max(1, int(round(sampling_s / dt)))
     lag = max(1, int(round(DT2 / dt)))
+    if ramp is None:
+        ramp = getattr(getattr(case, "navigation", None), "ramp", "smooth")
     controller.reset()
     check_start(path, np.array([sw.state.x, sw.state.y]), c)
     recorders = sw.recorders(every=1)
@@ -241,10 +248,12 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
                                   f" returned {raw!r} at t = {sw.t:g} s, expected a "
                                   "finite trailing-edge command [rad]")
         cmd = float(np.clip(cmd, -max_te, max_te))
-        now = sw.theta_te()
-        ramp = max(DT2, abs(cmd - now) / max_rate)
-        t0 = sw.t
-        sw.command(Schedule((t0, t0 + ramp), (now, cmd)))
+        now, t0 = sw.theta_te(), sw.t
+        if ramp == "smooth":
+            sw.command(smooth_command(t0, now, sw.schedule.rate(t0), sw.schedule.accel(t0), cmd,
+                                      DT2, max_rate))
+        else:
+            sw.command(Schedule((t0, t0 + max(DT2, abs(cmd - now) / max_rate)), (now, cmd)))
         res.t_sample.append(t0)
         res.commands_deg.append(float(np.degrees(cmd)))
 
@@ -286,13 +295,15 @@ class NavSetup:
         self.case.output.snapshot_times = [0.0]  # the start; navigate() adds the end
         return navigate(self.case, self.path, self.controller, nav.sampling_s,
                         nav.lookahead_s, nav.max_time_s,
-                        (lambda f: progress(int(1000 * f), 1000)) if progress else None)
+                        (lambda f: progress(int(1000 * f), 1000)) if progress else None,
+                        nav.ramp)
 
     def summary(self, res: NavResult) -> dict:
         """``res.summary`` in chords with the controller and its timing (summary.json)."""
         nav = self.case.navigation
         return {**res.summary(self.case.body.chord), "controller": nav.controller,
-                "sampling_s": nav.sampling_s, "lookahead_s": nav.lookahead_s}
+                "sampling_s": nav.sampling_s, "lookahead_s": nav.lookahead_s,
+                "ramp": nav.ramp}
 
 
 def prepare_case(case_file, controller: str | None = None, model=None) -> NavSetup:

@@ -42,7 +42,8 @@ def make_vehicle(case: FreeCase, backend: str | None = None):
                       backend)
     if not b.lifting:
         check_non_lifting(vb.contour(0.0), False)
-    sched = Schedule(tuple(case.schedule.times), tuple(np.radians(case.schedule.theta_te_deg)))
+    sched = Schedule(tuple(case.schedule.times), tuple(np.radians(case.schedule.theta_te_deg)),
+                     case.schedule.ramp)
     span = v.span if v.span is not None else neutral_span(v.mass, case.solver.rho, vb.area(0.0))
     return vb, sched, RigidBody(v.mass, v.inertia), span
 

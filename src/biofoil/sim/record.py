@@ -21,6 +21,31 @@ def wake_array(wake) -> np.ndarray:
     return np.column_stack([wake.pos, wake.gamma])
 
 
+def te_pressure_jump(cp: np.ndarray) -> float:
+    """|Cp_0 - Cp_{N-1}| / max |Cp|: what is left of the pressure jump across the trailing
+    edge that the unsteady Kutta condition (Eq. 2) removes, in the Eq. 5 pressures."""
+    return float(abs(cp[0] - cp[-1]) / max(float(np.abs(cp).max()), 1e-300))
+
+
+def body_energy(r: StepResult, rho: float, span: float, u_ref: float) -> tuple[float, float]:
+    """(kinetic energy of the fluid bound to the body [J], deformation power [W]), whole span.
+
+    Fluid: -(rho / 2) (closed integral of phi (V . n) ds) (Lamb, *Hydrodynamics*, 1932, art.
+    45), V . n the surface's normal velocity (= the fluid's, Eq. 1): the whole kinetic energy
+    of the fluid for a body without a wake (the added-mass energy, checked against the exact
+    value of a Karman-Trefftz section), and without the free wake's own energy otherwise
+    (docs/assumptions.md). Deformation power: the rate of work of the surface on the fluid
+    beyond the rigid motion, closed integral of p (V - V_rigid) . n ds (the surface pushes the
+    fluid with p n ds), p by Eq. 5."""
+    pan, p = r.panels, r.pose
+    vn = np.einsum("ik,ik->i", r.v_cp, pan.normal)
+    ke = -0.5 * rho * span * float(np.sum(r.sol.phi * vn * pan.length))
+    rel = pan.mid - np.array([p.x, p.y])
+    vr = np.column_stack([p.u - p.omega * rel[:, 1], p.v + p.omega * rel[:, 0]])
+    vdn = np.einsum("ik,ik->i", r.v_cp - vr, pan.normal)
+    return ke, 0.5 * rho * u_ref**2 * span * float(np.sum(r.cp * vdn * pan.length))
+
+
 @dataclass
 class Record:
     """Time histories (lists while running; :meth:`arrays` turns them into arrays)."""
@@ -51,6 +76,7 @@ class Record:
     residual_wake: list = field(default_factory=list)
     n_vortices: list = field(default_factory=list)
     wake_fallback: list = field(default_factory=list)
+    te_pressure_jump: list = field(default_factory=list)
     final_wake: np.ndarray | None = None
     vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
     vortices_merged: int = 0  # far-wake amalgamations (wake.amalgamate)
@@ -70,6 +96,7 @@ class Record:
                           ("residual_wake", r.sol.residual_wake), ("n_vortices", n_vort),
                           ("wake_fallback", float(r.sol.wake_fallback))):
             getattr(self, name).append(val)
+        self.te_pressure_jump.append(te_pressure_jump(r.cp))
         self.cp.append(r.cp.copy())
         self.panel_x.append(r.panels.mid[:, 0].copy())
         self.panel_y.append(r.panels.mid[:, 1].copy())
@@ -106,6 +133,9 @@ class FreeRecord(Record):
     theta_te: list = field(default_factory=list)
     impulse_x: list = field(default_factory=list)   # body + fluid impulse, whole span [N s]
     impulse_y: list = field(default_factory=list)
+    kinetic_energy_body: list = field(default_factory=list)   # rigid body [J]
+    kinetic_energy_fluid: list = field(default_factory=list)  # bound to the body [J]
+    work_deformation: list = field(default_factory=list)      # since the start [J]
     snapshots: list = field(default_factory=list)  # (t, outline (N+1, 2), wake (M, 3))
     added_mass_body: np.ndarray | None = None      # whole span, about the cg, undeformed
 
@@ -148,7 +178,9 @@ class VehicleRecorder(FlowRecorder):
     def __init__(self, rec: FreeRecord, swimmer, every: int = 1):
         super().__init__(rec, swimmer.flow, every)
         self.mass, self.span, self.rho = swimmer.rigid.mass, swimmer.span, swimmer.flow.rho
+        self.inertia, self.u_ref = swimmer.rigid.inertia, swimmer.flow.u_ref
         self.backend = swimmer.flow.backend
+        self._work, self._power = 0.0, None
 
     def record(self, out: StepOutput) -> None:
         r, rec = out.instant, self.rec
@@ -157,6 +189,16 @@ class VehicleRecorder(FlowRecorder):
         pf = self.span * fluid_impulse(r.panels, r.sol, out.wake, self.rho, self.backend)
         rec.impulse_x.append(self.mass * r.pose.u + pf[0])
         rec.impulse_y.append(self.mass * r.pose.v + pf[1])
+        p = r.pose
+        rec.kinetic_energy_body.append(0.5 * self.mass * (p.u**2 + p.v**2)
+                                       + 0.5 * self.inertia * p.omega**2)
+        ke, power = body_energy(r, self.rho, self.span, self.u_ref)
+        # the work since the first recorded instant, trapezoidal in the recorded steps
+        if self._power is not None:
+            self._work += 0.5 * (power + self._power[1]) * (out.t - self._power[0])
+        self._power = (out.t, power)
+        rec.kinetic_energy_fluid.append(ke)
+        rec.work_deformation.append(self._work)
 
 
 class SnapshotRecorder(Recorder):

@@ -150,7 +150,8 @@ def run_arc(run: ArcRun, chord: float = PAPER.chord, model: str | None = None,
                        "initial": {"speed": run.speed_c * chord},
                        "navigation": {"sampling_s": run.sampling_s,
                                       "lookahead_s": run.lookahead_s,
-                                      "max_time_s": 1.5 * run.length_c / run.speed_c},
+                                      "max_time_s": 1.5 * run.length_c / run.speed_c,
+                                      "ramp": "linear"},  # the paper's study
                        "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
     out, res = _fly(run, case, pts, model, forward_model)
     if res is not None and run.radius_c == 16 and abs(run.speed_c - 1.2) < 1e-9:
@@ -169,7 +170,8 @@ def run_case(run: CaseRun, model: str | None = None, forward_model: str | None =
                        "navigation": {"sampling_s": PAPER.sampling_s,
                                       "lookahead_s": PAPER.lookahead_s,
                                       "max_time_s": pc["max_time_s"],
-                                      "controller": run.controller},
+                                      "controller": run.controller,
+                                      "ramp": "linear"},
                        "solver": {"dt": run.dt}, "output": {"n_snapshots": 0}}, run.run_id)
     return _fly(run, case, pc["points"], model, forward_model)[0]
 

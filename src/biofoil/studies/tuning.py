@@ -86,7 +86,7 @@ def run_path(tp: TrainingPath, controller: str, options: dict, dt: float = PAPER
     path = Path2D(pts)
     t_max = 1.5 * path.length / (tp.speed_c * chord)
     case = parse_case({"waypoints": {"points": pts}, "initial": {"speed": tp.speed_c * chord},
-                       "navigation": {"max_time_s": t_max}, "solver": {"dt": dt},
+                       "navigation": {"max_time_s": t_max, "ramp": "linear"}, "solver": {"dt": dt},
                        "output": {"n_snapshots": 0}}, tp.name)
     ctrl = make_controller(controller, ControllerContext.from_case(case), options)
     start = time.perf_counter()
