@@ -496,3 +496,53 @@ def test_a_numeric_title_line_is_not_a_point(tmp_path):
     untitled = tmp_path / "c.dat"  # no title at all: the first line is a point
     untitled.write_text((tmp_path / "a.dat").read_text().split("\n", 1)[1])
     assert np.array_equal(dat_contour(untitled), ref)
+
+
+# --------------------------------------------------------------------------------------------
+# 6. Every sweep case validated before the first runs
+# --------------------------------------------------------------------------------------------
+def test_sweep_max_deg_beyond_the_vehicle_is_refused_up_front(tmp_path):
+    _refused(tmp_path, "sweep", "-o", tmp_path / "sw", "--random", "5", "--max-deg", "32",
+             needles=("--max-deg: 32 deg is beyond the vehicle's vehicle.max_te_deg = 30",))
+
+
+def test_every_sweep_case_is_validated_not_only_the_first(tmp_path):
+    """A base whose tail rate limit the first random case keeps and a later one breaks:
+    refused before anything runs, naming that case (it used to give failed rows, exit 3)."""
+    from biofoil.defaults import PAPER
+    from biofoil.studies.sweep import random_cases
+
+    def rate(c):
+        a = [0.0, c.prev_deg, c.cur_deg, c.next_deg]
+        return max(abs(b - a0) for a0, b in zip(a, a[1:], strict=False)) / PAPER.dt2
+
+    cases = random_cases(8, 5)  # the angles --random 8 --seed 5 draws
+    first = rate(cases[0])
+    assert max(map(rate, cases)) > first + 1
+    base = tmp_path / "base.toml"
+    base.write_text(f"[vehicle]\nmax_te_rate_deg_s = {first + 0.5}\n")
+    line = _refused(tmp_path, "sweep", "-o", tmp_path / "sw", "--random", "8", "--seed", "5",
+                    "--base", base, needles=("sweep case te", "max_te_rate_deg_s"))
+    assert cases[0].canonical()[0].case_id not in line
+
+
+def test_a_dead_unreaped_writer_counts_as_gone(tmp_path):
+    """A killed run's workers can linger as zombies (nobody has reaped them yet): their
+    temporaries are stale all the same."""
+    import subprocess
+    import sys
+    import time
+
+    from biofoil.studies import batch
+
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    try:
+        deadline = time.time() + 30
+        while time.time() < deadline and "Z" not in Path(f"/proc/{p.pid}/stat").read_text():
+            time.sleep(0.05)
+        assert not batch.pid_alive(p.pid)
+        stale = tmp_path / f".tmp-{p.pid}-abcd.json"
+        stale.write_text("{")
+        assert batch.remove_stale(tmp_path) == [stale]
+    finally:
+        p.wait()

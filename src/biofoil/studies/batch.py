@@ -212,9 +212,9 @@ def stop_pool(ex) -> None:
 
 
 def pid_alive(pid: int) -> bool:
-    """Whether process ``pid`` still exists. (A pool worker the executor's own thread has
-    already reaped stays "alive" to its multiprocessing.Process object, whose waitpid then
-    fails: ask the OS instead.)"""
+    """Whether process ``pid`` still exists and is not a zombie. (A pool worker the
+    executor's own thread has already reaped stays "alive" to its multiprocessing.Process
+    object, whose waitpid then fails: ask the OS instead.)"""
     import os
 
     try:
@@ -223,7 +223,11 @@ def pid_alive(pid: int) -> bool:
         return False
     except PermissionError:
         return True
-    return True
+    try:  # a zombie (dead, not yet reaped: a killed run's worker whose reaper is slow) is gone
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat.rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
 
 
 # --------------------------------------------------------------------------------------------

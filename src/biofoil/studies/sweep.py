@@ -115,15 +115,23 @@ def random_cases(n: int, seed: int, max_deg: float = PAPER.max_te_deg, speeds=(0
 def setup(o) -> tuple[SweepSpec, list[CaseSpec]]:
     """``biofoil sweep``'s spec and cases from its options (a
     :class:`biofoil.options.SweepOptions`): --paper's or --random's schedules on the base
-    case's tables. One case is parsed as a case file, so that a bad base fails now
-    (ConfigError, before anything is written)."""
-    from ..config import parse_case
+    case's tables. Every case to simulate is parsed as a case file now, so that a bad base
+    or a case beyond the vehicle's limits fails before anything is written (one ConfigError
+    naming the case, and --max-deg when it is beyond the vehicle's max_te_deg)."""
+    from ..config import ConfigError, parse_case
 
     spec = SweepSpec(o.t_cmd0, o.dt2, o.dt1, o.dt, o.n_panels,
                      o.base_tables.get("body", {}).get("chord", PAPER.chord), o.base_tables)
     cases = paper_cases() if o.paper else random_cases(o.random, o.seed, max_deg=o.max_deg,
                                                        t_cmd0=o.t_cmd0_range)
-    parse_case(case_dict(spec, cases[0]), f"{o.base}" if o.base else "sweep case")
+    first = parse_case(case_dict(spec, cases[0]), f"{o.base}" if o.base else "sweep case")
+    lim = first.vehicle.max_te_deg
+    if not o.paper and o.max_deg > lim:
+        raise ConfigError(f"--max-deg: {o.max_deg:g} deg is beyond the vehicle's "
+                          f"vehicle.max_te_deg = {lim:g}" + ("" if o.base else
+                                                            " (a --base case may raise it)"))
+    for cid, c in plan(cases).canonical.items():
+        parse_case(case_dict(spec, c), f"sweep case {cid}")
     return spec, cases
 
 
