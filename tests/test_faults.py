@@ -546,3 +546,41 @@ def test_a_dead_unreaped_writer_counts_as_gone(tmp_path):
         assert batch.remove_stale(tmp_path) == [stale]
     finally:
         p.wait()
+
+
+# --------------------------------------------------------------------------------------------
+# 7. Help text and docs/cli.md
+# --------------------------------------------------------------------------------------------
+def _commands():
+    import typer
+
+    from biofoil.apps.cli import app
+
+    return typer.main.get_command(app).commands
+
+
+def test_every_option_of_every_command_has_help():
+    missing = [f"{name} {p.opts[0] if p.opts else p.name}"
+               for name, cmd in _commands().items() for p in cmd.params
+               if not (getattr(p, "help", None) or "").strip()]
+    assert missing == []
+
+
+@pytest.mark.parametrize("command,option,unit", [
+    ("sweep", "--dt", "[s]"), ("sweep", "--max-deg", "[deg]"), ("sweep", "--t-cmd0", "[s]"),
+    ("errormap", "--speeds", "[1/s]"), ("errormap", "--dt", "[s]"),
+])
+def test_help_renders_units(monkeypatch, command, option, unit):
+    monkeypatch.setenv("COLUMNS", "250")
+    rc, out, _ = invoke(command, "--help")
+    assert rc == 0
+    line = next(ln for ln in out.splitlines() if f" {option} " in ln or f"{option}," in ln)
+    assert unit in line, line
+
+
+def test_docs_cli_names_every_command_and_option():
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    absent = [f"{name} {o}" for name, cmd in _commands().items() for p in cmd.params
+              for o in p.opts if o.startswith("--") and o not in doc]
+    absent += [name for name in _commands() if f"biofoil {name}" not in doc]
+    assert absent == []

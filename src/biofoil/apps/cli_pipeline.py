@@ -39,7 +39,8 @@ def sweep(out: Out,
           base: Path | None = typer.Option(None, "--base", help="Free-swimming case file "
                                            "whose [vehicle]/[body]/[solver] the cases use"),
           dt: float = typer.Option(PAPER.dt, "--dt", help="Time step [s]"),
-          n_panels: int = typer.Option(PAPER.n_panels, "--n-panels"),
+          n_panels: int = typer.Option(PAPER.n_panels, "--n-panels",
+                                       help="Body panels of every case (even, 8 to 1000)"),
           t_cmd0: float = typer.Option(PAPER.t_cmd0, "--t-cmd0", help="First command time [s]"),
           dt2: float = typer.Option(PAPER.dt2, "--dt2", help="Delta_T2 between commands [s]"),
           dt1: float = typer.Option(PAPER.dt1, "--dt1", help="Delta_T1 look-ahead [s]"),
@@ -173,7 +174,8 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
 @command
 def train(out: Out, table: Path = typer.Argument(..., help="Sweep directory (or its cases.csv)"),
           output: Path = typer.Option(..., "-o", "--output", help="Model file (JSON)"),
-          seed: int = typer.Option(0, "--seed"),
+          seed: int = typer.Option(0, "--seed", help="Seed of the weights and the held-out "
+                                                     "split"),
           json_out: bool = typer.Option(False, "--json", help="Print the training report")):
     """Train the paper's controller network on a sweep table (mirror-augmented)."""
     from ..control.network import train as fit_network
@@ -205,7 +207,8 @@ def train_forward(out: Out, sources: list[Path] = typer.Argument(  # noqa: B008 
                   table_out: Path | None = typer.Option(
                       None, "--table", help="Where the table built from sweep directories "
                                             "goes (default: OUTPUT with .csv)"),
-                  seed: int = typer.Option(0, "--seed"),
+                  seed: int = typer.Option(0, "--seed", help="Seed of the weights and the "
+                                                             "held-out split"),
                   json_out: bool = typer.Option(False, "--json", help="Print the report")):
     """Train the MPC's forward model (displacement and heading change over Delta_T2 for a
     candidate command) on sweep data."""
@@ -282,9 +285,12 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
              model: Path | None = typer.Option(None, "--model", help="paper-nn network file"),
              forward_model: Path | None = typer.Option(None, "--forward-model",
                                                        help="mpc forward-model file"),
-             workers: int | None = typer.Option(None, "--workers"),
-             scheduler: str | None = typer.Option(None, "--scheduler"),
-             dt: float = typer.Option(PAPER.dt, "--dt")):
+             workers: int | None = typer.Option(None, "--workers",
+                                                help="Local processes (default: all cores; "
+                                                     "0 = serial in this process)"),
+             scheduler: str | None = typer.Option(None, "--scheduler",
+                                                  help="Dask scheduler, tcp://HOST:PORT"),
+             dt: float = typer.Option(PAPER.dt, "--dt", help="Time step [s]")):
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
     from ..io import directory_lock
     from ..options import ErrormapOptions
