@@ -63,7 +63,16 @@ def ws(tmp_path_factory) -> Path:
         "free_unknown.toml": "[vehicle]\nwings = 2\n",
         "free_rate.toml": "[schedule]\ntimes = [0, 0.1]\ntheta_te_deg = [0, 30]\n",
         "free_shape.toml": "[vehicle]\nmass = 10.0\n[body]\nshape = 'naca2412'\n",
+        # runaway work (issue [harden] 8)
+        "huge_steps.toml": "[body]\nn_panels = 24\n[solver]\ndt = 1.0\nt_end = 1e6\n",
+        "huge_panels.toml": "[body]\nn_panels = 4000\n[solver]\ndt = 0.05\nt_end = 0.1\n",
+        "nav_huge_time.toml": NAV + "[navigation]\nmax_time_s = 1e7\n",
+        "nan_gains.json": '{"gains": {"kp": NaN}}',
         # .dat airfoils
+        "touching.dat": "touching\n" + "".join(f"{x:g} {y:g}\n" for x, y in [
+            (0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (4, 4), (3.25, 2), (2.5, 0), (1.25, 2),
+            (0, 4), (0, 2)]),
+        "dat_touching.toml": _dat_case("touching.dat"),
         "nonnumeric.dat": "title\n1 0\n0.5 x\n",
         "fewpoints.dat": "title\n1 0\n0.5 0.05\n0 0\n0.5 -0.05\n1 0\n",
         "empty.dat": "",
@@ -171,6 +180,11 @@ BATTERY = [
     ("dat-three-columns", "run {d}/dat_threecol.toml -o {d}/out.nc", "threecol.dat"),
     ("dat-self-intersecting", "run {d}/dat_bowtie.toml -o {d}/out.nc", "bowtie.dat"),
     ("dat-missing", "run {d}/dat_missing.toml -o {d}/out.nc", "no_such_airfoil.dat"),
+    ("dat-touching", "run {d}/dat_touching.toml -o {d}/out.nc", "touching.dat: self-inter"),
+    ("run-huge-steps", "run {d}/huge_steps.toml -o {d}/out.nc",
+     "solver.t_end / solver.dt: 1000000 steps is more than the limit of 100000"),
+    ("run-huge-panels", "run {d}/huge_panels.toml -o {d}/out.nc", "--max-panels 4000"),
+    ("run-max-steps", "run {d}/good.toml -o {d}/out.nc --max-steps 1", "limit of 1"),
     ("dat-is-directory", "run {d}/dat_isdir.toml -o {d}/out.nc", "dir.dat"),
     # --- run: outputs
     ("run-out-under-file", "run {d}/good.toml -o {d}/blocker/out.nc", "blocker"),
@@ -216,6 +230,11 @@ BATTERY = [
     ("sweep-panels", "sweep --paper -o {d}/sw --n-panels 7", "--n-panels"),
     ("sweep-max-deg", "sweep --random 3 -o {d}/sw --max-deg 90", "--max-deg"),
     ("sweep-random-zero", "sweep --random 0 -o {d}/sw", "--random"),
+    ("sweep-random-huge", "sweep --random 100000000000 -o {d}/sw", "--random: must be in 1.."),
+    ("sweep-seed-negative", "sweep --random 10 --seed -1 -o {d}/sw", "--seed: must be in 0.."),
+    ("sweep-panels-huge", "sweep --paper -o {d}/sw --n-panels 4000", "in 8..1000"),
+    ("sweep-max-deg-vehicle", "sweep --random 5 -o {d}/sw --max-deg 32",
+     "--max-deg: 32 deg is beyond the vehicle's vehicle.max_te_deg = 30"),
     ("sweep-random-text", "sweep --random many -o {d}/sw", "--random"),
     ("sweep-workers", "sweep --paper -o {d}/sw --workers -1", "--workers"),
     ("sweep-t-cmd0", "sweep --paper -o {d}/sw --t-cmd0 0.1", "--t-cmd0"),
@@ -239,6 +258,10 @@ BATTERY = [
      "navigation.horizon: unknown key"),
     ("nav-controller", "navigate {d}/nav_controller.toml -o {d}/nav", "no-such-controller"),
     ("nav-motion", "navigate {d}/nav_motion.toml -o {d}/nav", "motion"),
+    ("nav-huge-time", "navigate {d}/nav_huge_time.toml -o {d}/nav",
+     "navigation.max_time_s / solver.dt: 4000000000 steps"),
+    ("tune-nan-start", "tune los-pid -o {d}/g.json --start {d}/nan_gains.json",
+     "nan_gains.json: gains.kp: must be a finite number (got nan)"),
     ("nav-not-navigation", "navigate {d}/good.toml -o {d}/nav", "waypoints"),
     ("nav-no-waypoints", "navigate {d}/nav_no_waypoints.toml -o {d}/nav", "waypoints"),
     # --- navigate: model files (option and case key)
@@ -381,3 +404,39 @@ def test_navigate_divergence_exit_3_keeps_partial(tmp_path):
     assert "diverged at step" in err and "t = " in err and "trajectory.nc" in err
     with xr.open_dataset(tmp_path / "nav" / "trajectory.nc", engine="h5netcdf") as ds:
         assert ds.attrs["status"] == "diverged" and ds.sizes["time"] >= 1
+
+
+# Help text and docs/cli.md (issue [harden] 9)
+def _commands():
+    import typer
+
+    from biofoil.apps.cli import app
+
+    return typer.main.get_command(app).commands
+
+
+def test_every_option_of_every_command_has_help():
+    missing = [f"{name} {p.opts[0] if p.opts else p.name}"
+               for name, cmd in _commands().items() for p in cmd.params
+               if not (getattr(p, "help", None) or "").strip()]
+    assert missing == []
+
+
+@pytest.mark.parametrize("command,option,unit", [
+    ("sweep", "--dt", "[s]"), ("sweep", "--max-deg", "[deg]"), ("sweep", "--t-cmd0", "[s]"),
+    ("errormap", "--speeds", "[1/s]"), ("errormap", "--dt", "[s]"),
+])
+def test_help_renders_units(monkeypatch, command, option, unit):
+    monkeypatch.setenv("COLUMNS", "250")
+    rc, out, _ = invoke(command, "--help")
+    assert rc == 0
+    line = next(ln for ln in out.splitlines() if f" {option} " in ln or f"{option}," in ln)
+    assert unit in line, line
+
+
+def test_docs_cli_names_every_command_and_option():
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    absent = [f"{name} {o}" for name, cmd in _commands().items() for p in cmd.params
+              for o in p.opts if o.startswith("--") and o not in doc]
+    absent += [name for name in _commands() if f"biofoil {name}" not in doc]
+    assert absent == []

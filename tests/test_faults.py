@@ -1,6 +1,9 @@
 """Fault injection (issue [harden]): a full or failing disk, runaway work, progress without a
-terminal, one run per output directory, stale temporaries. In-process through the console
-entry point, with the disk's refusal injected by a monkeypatched ``open``."""
+terminal, one run per output directory, stale temporaries, .dat paths, sweep cases checked up
+front. In-process through the console entry point, with the disk's refusal injected by a
+monkeypatched ``open``. The one-line refusals of bad counts and limits are in
+tests/test_errors.py's battery (with the help-text checks), the .dat contour checks in
+tests/test_harden.py."""
 
 from __future__ import annotations
 
@@ -91,9 +94,7 @@ def _leftovers(d: Path) -> list[str]:
     return [p.name for p in d.rglob(".tmp-*")]
 
 
-# --------------------------------------------------------------------------------------------
 # 1. Full disk
-# --------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("code", [errno.ENOSPC, errno.EIO])
 def test_run_into_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, full_disk, code):
     case = tmp_path / "c.toml"
@@ -176,9 +177,7 @@ def test_sweep_whose_case_file_is_refused_stops_in_one_line(tmp_path, full_disk)
     assert list((out / "cases").glob("*.json")) == [] and _leftovers(out) == []
 
 
-# --------------------------------------------------------------------------------------------
 # 2. Runaway work: refused before any heavy allocation, or announced
-# --------------------------------------------------------------------------------------------
 NAV = ("[waypoints]\npoints = [[0.0, 0.0], [-2.5, 0.3]]\n[body]\nn_panels = 24\n"
        "[solver]\ndt = 0.01\n")
 
@@ -192,14 +191,6 @@ def _refused(tmp_path, *argv, needles=()):
         assert n in line, (n, line)
     assert sorted(p.name for p in tmp_path.rglob("*")) == before, "something was written"
     return line
-
-
-def test_run_refuses_weeks_of_steps(tmp_path):
-    case = tmp_path / "c.toml"
-    case.write_text("[body]\nn_panels = 24\n[solver]\ndt = 1.0\nt_end = 1e6\n")
-    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc",
-             needles=("solver.t_end / solver.dt", "1000000 steps", "--max-steps",
-                      "solver.max_steps", "estimated"))
 
 
 def test_max_steps_is_configurable(tmp_path):
@@ -249,13 +240,6 @@ def test_a_huge_dat_file_is_refused_quickly(tmp_path):
     assert time.perf_counter() - t0 < 5
 
 
-def test_navigate_honours_max_steps(tmp_path):
-    nav = tmp_path / "nav.toml"
-    nav.write_text(NAV + "[navigation]\nmax_time_s = 1e7\n")
-    _refused(tmp_path, "navigate", nav, "-o", tmp_path / "nav",
-             needles=("navigation.max_time_s / solver.dt", "1000000000 steps", "--max-steps"))
-
-
 def test_the_navigation_library_honours_max_steps(tmp_path):
     """max_time_s no longer bypasses solver.max_steps (a 1e7 s limit used to fly on)."""
     from biofoil.config import ConfigError
@@ -290,27 +274,9 @@ def test_the_estimate_matches_the_benchmarks():
     assert estimate_seconds(10**6, 40, False, False) > 86400 * 30
 
 
-@pytest.mark.parametrize("args,needle", [
-    (("--random", "10", "--seed", "-1"), "--seed: must be in 0..2**63-1 (got -1)"),
-    (("--random", "100000000000"), "--random: must be in 1..100000"),
-    (("--paper", "--n-panels", "4000"), "--n-panels: must be an even number in 8..1000"),
-])
-def test_sweep_refuses_bad_counts(tmp_path, args, needle):
-    _refused(tmp_path, "sweep", "-o", tmp_path / "sw", *args, needles=(needle,))
 
 
-def test_tune_refuses_a_nan_gain(tmp_path):
-    import json
-
-    start = tmp_path / "start.json"
-    start.write_text(json.dumps({"gains": {"kp": float("nan")}}))
-    _refused(tmp_path, "tune", "los-pid", "-o", tmp_path / "g.json", "--start", start,
-             needles=("start.json: gains.kp: must be a finite number (got nan)",))
-
-
-# --------------------------------------------------------------------------------------------
 # 3. Progress without a terminal
-# --------------------------------------------------------------------------------------------
 def test_progress_lines_without_a_terminal(tmp_path, monkeypatch):
     """stderr is no terminal here: progress comes as lines (at most every
     $BIOFOIL_PROGRESS_S seconds, here every step), --json stdout stays one JSON object."""
@@ -349,9 +315,7 @@ def test_sweep_progress_without_a_terminal(tmp_path, monkeypatch):
     assert "progress: sweep simulations: 1/1 (100 %)" in err
 
 
-# --------------------------------------------------------------------------------------------
 # 4. One run per output directory; stale temporaries
-# --------------------------------------------------------------------------------------------
 HOLD = """import sys, time
 from biofoil.io import directory_lock
 with directory_lock(sys.argv[1], "test holder"):
@@ -418,9 +382,7 @@ def test_only_provably_stale_temporaries_are_removed(tmp_path):
         assert live.exists() and not stale.exists() and not legacy.exists()
 
 
-# --------------------------------------------------------------------------------------------
 # 5. .dat files: found beside the case file, contours checked
-# --------------------------------------------------------------------------------------------
 def _naca_dat(path: Path, title: str = "naca 0012", n: int = 40) -> Path:
     from biofoil.body.geometry import naca4
 
@@ -444,68 +406,7 @@ def test_a_relative_dat_is_read_beside_the_case_file(tmp_path, monkeypatch):
     assert invoke("run", case, "-o", tmp_path / "o.nc")[0] == 0
 
 
-def _dat(path: Path, pts) -> Path:
-    path.write_text("shape\n" + "\n".join(f"{x:g} {y:g}" for x, y in pts) + "\n")
-    return path
-
-
-TOUCHING = [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (4, 4), (3.25, 2), (2.5, 0), (1.25, 2),
-            (0, 4), (0, 2)]                       # (2.5, 0) sits on the edge (2, 0)-(3, 0)
-PINCHED = [(0, 0), (1, 0.5), (2, 1), (3, 0.5), (4, 0), (4, 2), (3, 1.5), (2, 1), (1, 1.5),
-           (0, 2)]                                # (2, 1) twice: two lobes touching
-SPIKE = [(0, 0), (1, 0), (2, 0), (2, 1), (3, 1), (2.5, 1), (2, 1.5), (2, 2), (1, 2), (0, 2),
-         (0, 1)]                                  # out to (3, 1) and back along the same line
-
-
-@pytest.mark.parametrize("pts,needle", [(TOUCHING, "touch or overlap"),
-                                        (PINCHED, "touch or overlap"),
-                                        (SPIKE, "fold back")],
-                         ids=["vertex-on-edge", "duplicate-point", "collinear-spike"])
-def test_touching_and_collinear_contours_are_refused(tmp_path, pts, needle):
-    from biofoil.body.geometry import GeometryError, dat_contour
-
-    with pytest.raises(GeometryError, match=f"self-intersecting contour.*{needle}"):
-        dat_contour(_dat(tmp_path / "bad.dat", pts))
-
-
-def test_a_touching_contour_is_one_line_from_run(tmp_path):
-    _dat(tmp_path / "bad.dat", TOUCHING)
-    case = tmp_path / "c.toml"
-    case.write_text('[body]\nshape = "bad.dat"\nn_panels = 24\n[solver]\ndt = 0.05\n'
-                    't_end = 0.1\n')
-    _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc",
-             needles=("bad.dat: self-intersecting contour", "touch"))
-
-
-def test_a_flat_side_is_still_a_contour(tmp_path):
-    """Collinear points going on in one direction (a flat bottom) are fine."""
-    from biofoil.body.geometry import dat_contour
-
-    flat = [(1, 0), (0.75, 0.05), (0.5, 0.08), (0.25, 0.07), (0, 0), (0.25, -0.02),
-            (0.5, -0.02), (0.75, -0.02), (1, 0)]
-    assert len(dat_contour(_dat(tmp_path / "flat.dat", flat))) == 9
-
-
-def test_a_numeric_title_line_is_not_a_point(tmp_path):
-    import numpy as np
-
-    from biofoil.body.geometry import dat_contour
-
-    ref = dat_contour(_naca_dat(tmp_path / "a.dat", "NACA 0012"))
-    assert np.array_equal(dat_contour(_naca_dat(tmp_path / "b.dat", "63 215")), ref)
-    untitled = tmp_path / "c.dat"  # no title at all: the first line is a point
-    untitled.write_text((tmp_path / "a.dat").read_text().split("\n", 1)[1])
-    assert np.array_equal(dat_contour(untitled), ref)
-
-
-# --------------------------------------------------------------------------------------------
 # 6. Every sweep case validated before the first runs
-# --------------------------------------------------------------------------------------------
-def test_sweep_max_deg_beyond_the_vehicle_is_refused_up_front(tmp_path):
-    _refused(tmp_path, "sweep", "-o", tmp_path / "sw", "--random", "5", "--max-deg", "32",
-             needles=("--max-deg: 32 deg is beyond the vehicle's vehicle.max_te_deg = 30",))
-
-
 def test_every_sweep_case_is_validated_not_only_the_first(tmp_path):
     """A base whose tail rate limit the first random case keeps and a later one breaks:
     refused before anything runs, naming that case (it used to give failed rows, exit 3)."""
@@ -546,41 +447,3 @@ def test_a_dead_unreaped_writer_counts_as_gone(tmp_path):
         assert batch.remove_stale(tmp_path) == [stale]
     finally:
         p.wait()
-
-
-# --------------------------------------------------------------------------------------------
-# 7. Help text and docs/cli.md
-# --------------------------------------------------------------------------------------------
-def _commands():
-    import typer
-
-    from biofoil.apps.cli import app
-
-    return typer.main.get_command(app).commands
-
-
-def test_every_option_of_every_command_has_help():
-    missing = [f"{name} {p.opts[0] if p.opts else p.name}"
-               for name, cmd in _commands().items() for p in cmd.params
-               if not (getattr(p, "help", None) or "").strip()]
-    assert missing == []
-
-
-@pytest.mark.parametrize("command,option,unit", [
-    ("sweep", "--dt", "[s]"), ("sweep", "--max-deg", "[deg]"), ("sweep", "--t-cmd0", "[s]"),
-    ("errormap", "--speeds", "[1/s]"), ("errormap", "--dt", "[s]"),
-])
-def test_help_renders_units(monkeypatch, command, option, unit):
-    monkeypatch.setenv("COLUMNS", "250")
-    rc, out, _ = invoke(command, "--help")
-    assert rc == 0
-    line = next(ln for ln in out.splitlines() if f" {option} " in ln or f"{option}," in ln)
-    assert unit in line, line
-
-
-def test_docs_cli_names_every_command_and_option():
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
-    absent = [f"{name} {o}" for name, cmd in _commands().items() for p in cmd.params
-              for o in p.opts if o.startswith("--") and o not in doc]
-    absent += [name for name in _commands() if f"biofoil {name}" not in doc]
-    assert absent == []

@@ -381,3 +381,57 @@ def test_a_start_on_a_closed_path_near_its_first_waypoint_flies():
         check_start(square, np.array(x), 0.612)
     with pytest.raises(PathError, match="at the end"):
         check_start(Path2D([[0.0, 0.0], [-5.0, 0.0]]), np.array([-5.0, 0.0]), 0.612)
+
+
+# .dat contours (issue [harden] 4): touching, collinear and numeric-title files
+def _dat(path: Path, pts) -> Path:
+    path.write_text("shape\n" + "\n".join(f"{x:g} {y:g}" for x, y in pts) + "\n")
+    return path
+
+
+def _naca_dat(path: Path, title: str) -> Path:
+    from biofoil.body.geometry import naca4
+
+    pts = naca4("0012", 40)
+    path.write_text(title + "\n" + "\n".join(f"{x:.7f} {y:.7f}" for x, y in pts) + "\n")
+    return path
+
+
+TOUCHING = [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (4, 4), (3.25, 2), (2.5, 0), (1.25, 2),
+            (0, 4), (0, 2)]                       # (2.5, 0) sits on the edge (2, 0)-(3, 0)
+PINCHED = [(0, 0), (1, 0.5), (2, 1), (3, 0.5), (4, 0), (4, 2), (3, 1.5), (2, 1), (1, 1.5),
+           (0, 2)]                                # (2, 1) twice: two lobes touching
+SPIKE = [(0, 0), (1, 0), (2, 0), (2, 1), (3, 1), (2.5, 1), (2, 1.5), (2, 2), (1, 2), (0, 2),
+         (0, 1)]                                  # out to (3, 1) and back along the same line
+
+
+@pytest.mark.parametrize("pts,needle", [(TOUCHING, "touch or overlap"),
+                                        (PINCHED, "touch or overlap"),
+                                        (SPIKE, "fold back")],
+                         ids=["vertex-on-edge", "duplicate-point", "collinear-spike"])
+def test_touching_and_collinear_contours_are_refused(tmp_path, pts, needle):
+    from biofoil.body.geometry import GeometryError, dat_contour
+
+    with pytest.raises(GeometryError, match=f"self-intersecting contour.*{needle}"):
+        dat_contour(_dat(tmp_path / "bad.dat", pts))
+
+
+def test_a_flat_side_is_still_a_contour(tmp_path):
+    """Collinear points going on in one direction (a flat bottom) are fine."""
+    from biofoil.body.geometry import dat_contour
+
+    flat = [(1, 0), (0.75, 0.05), (0.5, 0.08), (0.25, 0.07), (0, 0), (0.25, -0.02),
+            (0.5, -0.02), (0.75, -0.02), (1, 0)]
+    assert len(dat_contour(_dat(tmp_path / "flat.dat", flat))) == 9
+
+
+def test_a_numeric_title_line_is_not_a_point(tmp_path):
+    import numpy as np
+
+    from biofoil.body.geometry import dat_contour
+
+    ref = dat_contour(_naca_dat(tmp_path / "a.dat", "NACA 0012"))
+    assert np.array_equal(dat_contour(_naca_dat(tmp_path / "b.dat", "63 215")), ref)
+    untitled = tmp_path / "c.dat"  # no title at all: the first line is a point
+    untitled.write_text((tmp_path / "a.dat").read_text().split("\n", 1)[1])
+    assert np.array_equal(dat_contour(untitled), ref)
