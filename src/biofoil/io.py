@@ -315,15 +315,10 @@ def netcdf_bytes(ds) -> bytes:
 
 def save_figure(fig, path: str | Path, **savefig_options) -> Path:
     """``fig.savefig`` to ``path`` atomically (:func:`atomic_path`; the temporary keeps the
-    suffix, which names the format), then the figure is closed."""
+    suffix, which names the format). The caller closes the figure."""
     path = Path(path)
-    try:
-        with atomic_path(path, path.suffix or ".png") as tmp:
-            fig.savefig(tmp, **savefig_options)
-    finally:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+    with atomic_path(path, path.suffix or ".png") as tmp:
+        fig.savefig(tmp, **savefig_options)
     return path
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..defaults import PAPER
-from ..io import atomic_path, json_text, save_figure, write_text_atomic
+from ..io import atomic_path, json_text, write_text_atomic
 
 ANIMATION_FRAMES = 80
 SNAPSHOT_EVERY_S = 0.4   # body and wake snapshots [s]
@@ -95,6 +95,8 @@ def wake_snapshot(res, case, path: Path) -> Path:
     ax.set(aspect="equal", xlabel="x / c", ylabel="y / c",
            title=f"shed wake at t = {t:.2f} s (red CCW, blue CW)")
     fig.tight_layout()
+    from .plotting import save_figure
+
     return save_figure(fig, path, dpi=110)
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import save_figure, write_csv_atomic
+from ..io import write_csv_atomic
 
 
 def pyplot():
@@ -18,6 +18,16 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def save_figure(fig, path: Path, **savefig_options) -> Path:
+    """:func:`biofoil.io.save_figure` (atomic), then the figure is closed."""
+    from ..io import save_figure as save
+
+    try:
+        return save(fig, path, **savefig_options)
+    finally:
+        pyplot().close(fig)
 
 
 def validation_plots(results, out: Path) -> list[Path]:

@@ -169,4 +169,7 @@ def comparison_plot(comp: dict, path: Path) -> Path:
     fig.tight_layout()
     from ..io import save_figure
 
-    return save_figure(fig, Path(path), dpi=120)
+    try:
+        return save_figure(fig, Path(path), dpi=120)
+    finally:
+        plt.close(fig)
