@@ -163,6 +163,9 @@ class Solver(_Strict):
     # far-wake amalgamation (wake.amalgamate): off unless amalgamate_far_c > 0
     amalgamate_far_c: NonNegFloat = 0.0     # merge only beyond this distance / chord
     amalgamate_frac: Annotated[float, Field(gt=0, le=1)] = 0.1
+    # unsteady Kutta condition: the paper's Eq. 2a ("circulation") or Eq. 5's own equal
+    # trailing-edge pressures ("pressure"; sim.model.UnsteadyFlow, docs/method.md)
+    kutta: Literal["circulation", "pressure"] = "circulation"
 
     @model_validator(mode="after")
     def _steps(self):

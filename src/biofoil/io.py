@@ -44,6 +44,8 @@ _VARS = {
     "n_vortices": ("1", "number of shed vortices before the step"),
     "wake_fallback": ("1", "1 where the wake-panel iteration found no fixed point and the "
                       "kinematic wake panel was used"),
+    "kutta_fallback": ("1", "1 where Eq. 5's Kutta form had no real root and the paper's "
+                       "Eq. 2a was used"),
     "te_pressure_jump": ("1", "|Cp_0 - Cp_N-1| / max |Cp|: residual pressure jump across the "
                          "trailing edge (Eq. 2 against Eq. 5)"),
 }

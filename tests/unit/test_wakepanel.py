@@ -29,7 +29,7 @@ def test_kutta_root_solves_the_kutta_condition(seed):
     qa0, qb0, qaN, qbN = rng.normal(size=4)
     P, dt = rng.uniform(1.5, 2.5), rng.uniform(1e-3, 2e-2)
     gamma_prev = rng.normal(scale=0.05)
-    g, ok = wp.kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt)
+    g, ok = wp.kutta_root(qa0, qb0, qaN, qbN, 2 * P / dt, -2 * gamma_prev / dt, gamma_prev / P)
     assert ok
     res, scale = _kutta(g, qa0, qb0, qaN, qbN, P, gamma_prev, dt)
     assert abs(res) <= 1e-12 * scale
@@ -43,11 +43,11 @@ def test_kutta_root_solves_the_kutta_condition(seed):
 def test_kutta_root_linear_case_and_no_real_root():
     """qb0 = +-qbN makes Eq. 2 linear (one root, exact to 1e-14); a negative discriminant
     returns ok = False."""
-    g, ok = wp.kutta_root(0.3, 0.7, -0.2, 0.7, 2.0, 0.01, 0.01)
+    g, ok = wp.kutta_root(0.3, 0.7, -0.2, 0.7, 2 * 2.0 / 0.01, -2 * 0.01 / 0.01, 0.01 / 2.0)
     assert ok
     assert _kutta(g, 0.3, 0.7, -0.2, 0.7, 2.0, 0.01, 0.01)[0] == pytest.approx(0.0, abs=1e-14)
     # a2 g^2 + a1 g + a0 with a2 = 1, a1 = 2 P / dt small against a0 > 0: no real root
-    _, ok = wp.kutta_root(10.0, 1.0, 0.0, 0.0, 1e-4, -1.0, 1.0)
+    _, ok = wp.kutta_root(10.0, 1.0, 0.0, 0.0, 2e-4, 2.0, -1.0 / 1e-4)
     assert not ok
 
 

@@ -10,11 +10,21 @@ the trailing-edge wake panel: length Delta_k, angle theta_k and uniform density 
 * Kelvin: gamma_w Delta_k = Gamma_{k-1} - Gamma_k (bound + wake panel + shed vortices = 0).
 * Unsteady Kutta condition (Eq. 2), equal pressure on the two trailing-edge panels. With our
   ordering (panel 0 on the lower surface at the TE, panel N-1 on the upper) and
-  counter-clockwise Gamma it reads  q_0^2 - q_{N-1}^2 = -2 (Gamma_k - Gamma_{k-1}) / dt,
-  q the tangential velocity relative to the surface (docs/conventions.md derives the sign;
-  the paper's Gamma is clockwise-positive). Because sigma is linear in gamma for a given
-  wake panel, the condition is a quadratic in gamma, solved exactly (the converged value of the
-  paper's inner iteration), taking the root continuous with the linearised solution.
+  counter-clockwise Gamma, the paper's Eq. 2a reads  q_0^2 - q_{N-1}^2 = -2 (Gamma_k -
+  Gamma_{k-1}) / dt, q the tangential velocity relative to the surface (docs/conventions.md
+  derives the sign; the paper's Gamma is clockwise-positive): ``kutta = None``. Eq. 5 then
+  leaves a pressure jump across the trailing edge, because its dphi/dt is of second order and
+  the surface potential's jump phi_0 - phi_{N-1} between the two trailing-edge control points
+  is not Gamma_k (it is the discrete circulation plus the half-panel integrals, and moves
+  differently while the tail deforms: 0.2-0.5 of max |Cp| on the paper's example). With
+  ``kutta = (c_k, h)`` the condition is Eq. 5's own equal pressures,
+      q_0^2 - q_{N-1}^2 - (|V_0|^2 - |V_{N-1}|^2) + 2 (c_k J_k - h) / dt = 0,
+  J = phi_0 - phi_{N-1} (linear in gamma: the tangential velocities integrated as in
+  :func:`_integrate_surface_potential`) and c_k J_k - h Eq. 5's backward difference of J
+  times dt (the caller's history): no jump is left (docs/method.md). Because sigma is linear in
+  gamma for a given wake panel, either condition is a quadratic in gamma, solved exactly (the
+  converged value of the paper's inner iteration), taking the root continuous with the
+  linearised solution.
 * Wake panel (Eqs. 3-4): tangent to the local flow relative to the trailing edge at its
   midpoint, length = that speed times dt; found by fixed-point iteration, each iteration
   re-solving the Kutta problem (the paper's double iteration, Fig. 2).
@@ -97,6 +107,7 @@ class Instant:
     residual_kutta: float    # |Kutta equation| / q^2 scale
     residual_wake: float     # last relative change of (Delta, theta) in the iteration
     wake_fallback: bool = False  # the iteration did not converge: kinematic wake panel
+    kutta_fallback: bool = False  # Eq. 5's Kutta form had no real root: Eq. 2a this step
 
     @property
     def wake_panel(self) -> tuple[np.ndarray, np.ndarray]:
@@ -137,11 +148,23 @@ def _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te, v_te, bis, half_ex
     return max(float(np.hypot(*wk)) * dt, 1e-6 * P), theta_w
 
 
-def _kutta_residual(q0, qN, gamma, P, gamma_prev, dt) -> float:
+def _kutta_residual(q0, qN, lin) -> float:
     """|Eq. 2| relative to its terms, for the relative tangential speeds q0, qN at the two
-    trailing-edge panels."""
-    return abs(q0**2 - qN**2 + 2.0 * (gamma * P - gamma_prev) / dt) / max(
-        q0**2 + qN**2 + 2.0 * abs(gamma * P - gamma_prev) / dt, 1e-300)
+    trailing-edge panels and the equation's remaining (linear) part ``lin``."""
+    return abs(q0**2 - qN**2 + lin) / max(q0**2 + qN**2 + abs(lin), 1e-300)
+
+
+def _kutta_terms(kutta, body, pan, P, gamma_prev, dt):
+    """(L1, L0, wl): the Kutta equation is (q_0)^2 - (q_N-1)^2 + L1 gamma + L0 + (pressure
+    form) 2 c_k (ja + gamma jb) / dt with J = -wl . Q_t (module docstring)."""
+    wl = pan.length.copy()
+    wl[0] *= 0.5
+    wl[-1] *= 0.5
+    if kutta is None:
+        return 2.0 * P / dt, -2.0 * gamma_prev / dt, wl
+    c_k, h = kutta
+    v0, vn = body.v_cp[0], body.v_cp[-1]
+    return 0.0, -float(v0 @ v0 - vn @ vn) - 2.0 * h / dt, wl
 
 
 def solve_instant(
@@ -159,6 +182,7 @@ def solve_instant(
     max_iter: int = 50,
     fallback: bool = False,
     backend: str = "numba",
+    kutta: tuple[float, float] | None = None,
 ) -> Instant:
     """Solve the N + 3 unknowns at one instant (paper Fig. 2).
 
@@ -168,8 +192,29 @@ def solve_instant(
     (None: trailing-edge bisector, length |v_te| dt). ``fallback``: when the iteration does
     not converge, lay the wake panel along the kinematic relative velocity of the trailing
     edge instead of failing (``Instant.wake_fallback`` says so; residual_wake keeps the last
-    iteration's change).
+    iteration's change). ``kutta``: None for the paper's Eq. 2a, (c_k, h) for Eq. 5's equal
+    trailing-edge pressures with J's backward difference (c_k J_k - h) / dt (module docstring);
+    where that quadratic has no real root (a violent tail reversal at fine panels) the step is
+    solved by Eq. 2a instead and ``Instant.kutta_fallback`` says so.
     """
+    if kutta is not None and lifting:
+        try:
+            return _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt,
+                          core, guess, lifting, tol, max_iter, fallback, backend, kutta)
+        except SolverError as exc:
+            if str(exc) != NO_KUTTA_ROOT:
+                raise
+        sol = _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt, core,
+                     guess, lifting, tol, max_iter, fallback, backend, None)
+        sol.kutta_fallback = True
+        return sol
+    return _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt, core,
+                  guess, lifting, tol, max_iter, fallback, backend, None)
+
+
+def _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt, core, guess,
+           lifting, tol, max_iter, fallback, backend, kutta) -> Instant:
+    """:func:`solve_instant` with one Kutta form."""
     pan = body.panels
     nrm, tan = pan.normal, pan.tangent
     P = mats.perimeter
@@ -213,10 +258,12 @@ def solve_instant(
             return _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta,
                                            gamma_prev, dt, core, delta, theta_w, dref, bis,
                                            half_ext, Vn, Fn, Vt, Ft, vscale, te, tol,
-                                           max_iter, fallback)
+                                           max_iter, fallback, kutta)
         res_w = np.inf
         r_old = None
         relax = 1.0
+        L1, L0, wl = _kutta_terms(kutta, body, pan, P, gamma_prev, dt)
+        c_k = 0.0 if kutta is None else kutta[0]
 
         def kutta_pass(delta, theta_w):
             """Eqs. 1-2 for a given wake panel: sigma = sa + gamma sb, q = qa + gamma qb."""
@@ -228,7 +275,10 @@ def solve_instant(
             sb = _solve_A(mats, -(mats.Bn - (P / delta) * Cn))
             qa = mats.At @ sa + (gamma_prev / delta) * Ct + Ft - Vt
             qb = mats.At @ sb + mats.Bt - (P / delta) * Ct
-            gamma = _kutta_root(qa[0], qb[0], qa[-1], qb[-1], P, gamma_prev, dt)
+            # pressure form: J = -wl . Q_t, Q_t = qa + Vt + gamma qb
+            l1 = L1 - 2.0 * c_k * float(wl @ qb) / dt
+            l0 = L0 - 2.0 * c_k * float(wl @ (qa + Vt)) / dt
+            gamma = _kutta_root(qa[0], qb[0], qa[-1], qb[-1], l1, l0, gamma_prev / P)
             return e, Cn, Ct, qa, qb, gamma, sa + gamma * sb, (gamma_prev - gamma * P) / delta
 
         fallback_used = False
@@ -270,8 +320,9 @@ def solve_instant(
                                                    body.v_te, bis, half_ext, dt, P, backend)
             e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
             fallback_used = True
-        res_k = _kutta_residual(qa[0] + gamma * qb[0], qa[-1] + gamma * qb[-1], gamma, P,
-                                gamma_prev, dt)
+        qt = qa + Vt + gamma * qb
+        res_k = _kutta_residual(qa[0] + gamma * qb[0], qa[-1] + gamma * qb[-1],
+                                L1 * gamma + L0 - 2.0 * c_k * float(wl @ qt) / dt)
 
     # ---- velocities on the surface (exterior limit), in inertial components
     Qn = mats.An @ sigma + gamma * mats.Bn + gamma_w * Cn + Fn
@@ -296,11 +347,16 @@ def solve_instant(
 
 def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt,
                             core, delta, theta_w, dref, bis, half_ext, Vn, Fn, Vt, Ft, vscale,
-                            te, tol, max_iter, fallback) -> Instant:
+                            te, tol, max_iter, fallback, kutta=None) -> Instant:
     """The lifting branch of :func:`solve_instant` on the compiled iteration
     (wakepanel.iterate); same equations, same results to rounding."""
     pan = body.panels
     P = mats.perimeter
+    L1, L0, wl = _kutta_terms(kutta, body, pan, P, gamma_prev, dt)
+    c_k = 0.0 if kutta is None else float(kutta[0])
+    u = mats.At.T @ wl
+    kt = np.array([L1, L0, c_k, float(u @ (mats.Ainv @ (Vn - Fn))), float(wl @ Ft),
+                   float(u @ mats.Ainv_Bn), float(wl @ mats.Bt)])
     Ainv = mats.Ainv
     s0 = Ainv @ (Vn - Fn)
     sx = np.ascontiguousarray(vortex_pos[:, 0])
@@ -311,7 +367,7 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
            mats.Ainv_Bn, Ft, Vt)
     status, it, delta, theta_w, gamma, gamma_w, res_w = wakepanel.iterate(
         delta, theta_w, dref, bis, half_ext, te, body.v_te, *geo, sx, sy, sg, core * core,
-        gamma_prev, P, dt, tol, max_iter, Cn, Ct, c, sigma)
+        gamma_prev, P, dt, tol, max_iter, Cn, Ct, c, sigma, kt, u, wl)
     if status == wakepanel.NO_KUTTA_ROOT:
         raise SolverError(NO_KUTTA_ROOT)
     if status == wakepanel.NON_FINITE:
@@ -323,13 +379,14 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
         delta, theta_w = _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te, body.v_te,
                                                bis, half_ext, dt, P)
         gamma, gamma_w, ok = wakepanel.kutta_pass(delta, theta_w, te, *geo[1:], gamma_prev,
-                                                  P, dt, Cn, Ct, c, sigma)
+                                                  P, dt, Cn, Ct, c, sigma, kt, u, wl)
         if not ok:
             raise SolverError(NO_KUTTA_ROOT)
         fallback_used = True
     Qn, Qt, q = wakepanel.surface_velocity(sigma, gamma, gamma_w, mats.An, mats.At, mats.Bn,
                                            mats.Bt, Cn, Ct, Fn, Ft, pan.normal, pan.tangent)
-    res_k = _kutta_residual(Qt[0] - Vt[0], Qt[-1] - Vt[-1], gamma, P, gamma_prev, dt)
+    res_k = _kutta_residual(Qt[0] - Vt[0], Qt[-1] - Vt[-1],
+                            L1 * gamma + L0 - 2.0 * c_k * float(wl @ Qt) / dt)
     res_n = float(np.abs(Qn - Vn).max()) / vscale
     phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
                                    vortex_beta, core, te, delta, theta_w, gamma_w)
@@ -390,13 +447,14 @@ def _clamp_to_exterior(theta: float, bisector: float, half_sector: float,
     return bisector + float(np.copysign(half_sector, d))
 
 
-def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
-    """Root of (qa0 + g qb0)^2 - (qaN + g qbN)^2 + 2 (g P - Gamma_prev) / dt = 0 nearest to the
-    previous bound-vortex density Gamma_prev / P (continuity in time; the other root is the
-    spurious one). Stable form of the quadratic formula (Numerical Recipes 5.6)."""
+def _kutta_root(qa0, qb0, qaN, qbN, l1, l0, g_prev) -> float:
+    """Root of (qa0 + g qb0)^2 - (qaN + g qbN)^2 + l1 g + l0 = 0 (Eq. 2a: l1 = 2 P / dt,
+    l0 = -2 Gamma_prev / dt) nearest to the previous bound-vortex density g_prev = Gamma_prev / P
+    (continuity in time; the other root is the spurious one). Stable form of the quadratic
+    formula (Numerical Recipes 5.6)."""
     a2 = qb0 * qb0 - qbN * qbN
-    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + 2.0 * P / dt
-    a0 = qa0 * qa0 - qaN * qaN - 2.0 * gamma_prev / dt
+    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + l1
+    a0 = qa0 * qa0 - qaN * qaN + l0
     disc = a1 * a1 - 4.0 * a2 * a0
     if disc < 0.0:
         raise SolverError(NO_KUTTA_ROOT)
@@ -404,7 +462,6 @@ def _kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt) -> float:
     if qq == 0.0:
         return 0.0
     roots = [a0 / qq] + ([qq / a2] if a2 != 0.0 else [])
-    g_prev = gamma_prev / P
     return float(min(roots, key=lambda g: abs(g - g_prev)))
 
 

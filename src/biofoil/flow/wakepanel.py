@@ -55,18 +55,17 @@ def clamp_to_exterior(theta, bisector, half_sector, side):
 
 
 @njit(cache=True, error_model="numpy")
-def kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt):
+def kutta_root(qa0, qb0, qaN, qbN, l1, l0, g_prev):
     """panel._kutta_root; returns (gamma, ok)."""
     a2 = qb0 * qb0 - qbN * qbN
-    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + 2.0 * P / dt
-    a0 = qa0 * qa0 - qaN * qaN - 2.0 * gamma_prev / dt
+    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + l1
+    a0 = qa0 * qa0 - qaN * qaN + l0
     disc = a1 * a1 - 4.0 * a2 * a0
     if disc < 0.0:
         return 0.0, False
     qq = -0.5 * (a1 + math.copysign(math.sqrt(disc), a1))
     if qq == 0.0:
         return 0.0, True
-    g_prev = gamma_prev / P
     r1 = a0 / qq
     if a2 != 0.0:
         r2 = qq / a2
@@ -77,10 +76,11 @@ def kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt):
 
 @njit(cache=True, error_model="numpy")
 def kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0, b0, Ft, Vt, gamma_prev,
-               P, dt, Cn, Ct, c, sigma):
+               P, dt, Cn, Ct, c, sigma, kt, u, wl):
     """Eqs. 1-2 for the wake panel (Delta, theta): fills Cn, Ct (velocity of the unit-density
     wake panel at the control points, normal / tangential), c = A^-1 Cn and sigma; returns
-    (gamma, gamma_w, ok)."""
+    (gamma, gamma_w, ok). ``kt`` = (L1, L0, c_k, u.s0, wl.Ft, u.b0, wl.Bt) with u = At^T wl:
+    the Kutta equation's terms (panel._kutta_terms; c_k = 0 for Eq. 2a)."""
     n = mid.shape[0]
     ex = math.cos(theta_w)
     ey = math.sin(theta_w)
@@ -111,7 +111,20 @@ def kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0, b0, Ft, Vt, 
         qaN += At[n - 1, j] * sa
         qb0 += At[0, j] * sb
         qbN += At[n - 1, j] * sb
-    gamma, ok = kutta_root(qa0, qb0, qaN, qbN, P, gamma_prev, dt)
+    l1 = kt[0]
+    l0 = kt[1]
+    if kt[2] != 0.0:
+        # Eq. 5's equal pressures: J = ja + gamma jb = -wl . Q_t (panel._kutta_terms)
+        uc = 0.0
+        wc = 0.0
+        for j in range(n):
+            uc += u[j] * c[j]
+            wc += wl[j] * Ct[j]
+        ja = -(kt[3] - ga * uc + ga * wc + kt[4])
+        jb = -(-kt[5] + gb * uc + kt[6] - gb * wc)
+        l1 += 2.0 * kt[2] * jb / dt
+        l0 += 2.0 * kt[2] * ja / dt
+    gamma, ok = kutta_root(qa0, qb0, qaN, qbN, l1, l0, gamma_prev / P)
     for j in range(n):
         sigma[j] = s0[j] - ga * c[j] + gamma * (-b0[j] + gb * c[j])
     return gamma, (gamma_prev - gamma * P) / delta, ok
@@ -135,7 +148,7 @@ def _velocity_at(px, py, nodes, sigma, gamma, sx, sy, sg, core2):
 @njit(cache=True, error_model="numpy")
 def iterate(delta, theta_w, dref, bis, half_ext, te, v_te, nodes, mid, nrm, tan, Ainv, At, Bt,
             s0, b0, Ft, Vt, sx, sy, sg, core2, gamma_prev, P, dt, tol, max_iter,
-            Cn, Ct, c, sigma):
+            Cn, Ct, c, sigma, kt, u, wl):
     """The wake-panel fixed-point iteration (the loop of panel.solve_instant). Fills Cn, Ct, c,
     sigma for the last pass; returns (status, iterations, delta, theta_w, gamma, gamma_w,
     last relative change)."""
@@ -149,7 +162,8 @@ def iterate(delta, theta_w, dref, bis, half_ext, te, v_te, nodes, mid, nrm, tan,
     it = 0
     for it in range(1, max_iter + 1):
         gamma, gamma_w, ok = kutta_pass(delta, theta_w, te, mid, nrm, tan, Ainv, At, Bt, s0,
-                                        b0, Ft, Vt, gamma_prev, P, dt, Cn, Ct, c, sigma)
+                                        b0, Ft, Vt, gamma_prev, P, dt, Cn, Ct, c, sigma, kt,
+                                        u, wl)
         if not ok:
             return NO_KUTTA_ROOT, it, delta, theta_w, gamma, gamma_w, res_w
         ex = math.cos(theta_w)

@@ -72,6 +72,9 @@ class FlowState:
     vortices_merged: int = 0
 
 
+KUTTA = ("pressure", "circulation")
+
+
 class UnsteadyFlow:
     """The flow around one body.
 
@@ -82,12 +85,20 @@ class UnsteadyFlow:
     lifting    False: no Kutta condition, no wake (pure potential flow, e.g. a cylinder)
     u_ref      reference speed for Cp [m/s]
     rho        fluid density [kg/m^3] (forces per unit span)
+    kutta      "circulation" (default): the paper's Eq. 2a (first-order dGamma/dt); "pressure":
+               the unsteady Kutta condition as Eq. 5's equal pressures on the two trailing-edge
+               panels, with Eq. 5's own backward difference of the potential's jump (no
+               pressure jump left at the TE; flow.panel's module docstring says what differs)
     """
 
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
                  lifting: bool = True, u_ref: float = 1.0, rho: float = PAPER.rho,
                  tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False,
-                 amalgamation: tuple[float, float] | None = None, backend: str | None = None):
+                 amalgamation: tuple[float, float] | None = None, backend: str | None = None,
+                 kutta: str = "circulation"):
+        if kutta not in KUTTA:
+            raise ValueError(f"kutta must be one of {KUTTA}, got {kutta!r}")
+        self.kutta = kutta
         self.ref_point = np.asarray(ref_point, dtype=float)
         self.dt = float(dt)
         self.core = float(core)
@@ -178,7 +189,23 @@ class UnsteadyFlow:
             guess = (st.guess_body[0], st.guess_body[1] + pose.theta)
         return solve_instant(body, self.mats, st.wake.pos, st.wake.gamma, st.wake.beta,
                              st.gamma_bound, self.dt, self.core, guess, self.lifting,
-                             self.tol, self.max_iter, self.wake_fallback, self.backend)
+                             self.tol, self.max_iter, self.wake_fallback, self.backend,
+                             self._kutta_history())
+
+    def _kutta_history(self) -> tuple[float, float] | None:
+        """(c_k, h) of Eq. 5's backward difference (loads.dphi_dt) of the potential's jump
+        J = phi_0 - phi_N-1 across the trailing edge, dJ/dt = (c_k J_k - h) / dt, from the
+        last surface potentials; None for Eq. 2a (kutta = "circulation") and at the first
+        step, where Eq. 5 takes dphi/dt = 0 and the start is impulsive (Eq. 2a sheds the
+        starting vortex)."""
+        hist = self.state.phi_hist
+        if self.kutta == "circulation" or not hist:
+            return None
+        j1 = float(hist[-1][0] - hist[-1][-1])
+        if len(hist) == 1:
+            return 1.0, j1
+        j2 = float(hist[-2][0] - hist[-2][-1])
+        return 1.5, 0.5 * (4.0 * j1 - j2)
 
     def loads(self, t: float, pose: Pose, body: BodyInstant, sol: Instant) -> StepResult:
         """On return: Cp by Eq. 5 (dphi/dt by second-order backward differences of the surface

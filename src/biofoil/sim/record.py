@@ -77,6 +77,7 @@ class Record:
     n_vortices: list = field(default_factory=list)
     wake_fallback: list = field(default_factory=list)
     te_pressure_jump: list = field(default_factory=list)
+    kutta_fallback: list = field(default_factory=list)
     final_wake: np.ndarray | None = None
     vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
     vortices_merged: int = 0  # far-wake amalgamations (wake.amalgamate)
@@ -94,7 +95,8 @@ class Record:
                           ("residual_normal", r.sol.residual_normal),
                           ("residual_kutta", r.sol.residual_kutta),
                           ("residual_wake", r.sol.residual_wake), ("n_vortices", n_vort),
-                          ("wake_fallback", float(r.sol.wake_fallback))):
+                          ("wake_fallback", float(r.sol.wake_fallback)),
+                          ("kutta_fallback", float(r.sol.kutta_fallback))):
             getattr(self, name).append(val)
         self.te_pressure_jump.append(te_pressure_jump(r.cp))
         self.cp.append(r.cp.copy())
