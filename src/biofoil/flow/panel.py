@@ -8,23 +8,11 @@ the trailing-edge wake panel: length Delta_k, angle theta_k and uniform density 
 * No penetration at the N panel centres (Eq. 1): normal velocity of all singularities equals
   the normal velocity of the moving surface.
 * Kelvin: gamma_w Delta_k = Gamma_{k-1} - Gamma_k (bound + wake panel + shed vortices = 0).
-* Unsteady Kutta condition (Eq. 2), equal pressure on the two trailing-edge panels. With our
-  ordering (panel 0 on the lower surface at the TE, panel N-1 on the upper) and
-  counter-clockwise Gamma, the paper's Eq. 2a reads  q_0^2 - q_{N-1}^2 = -2 (Gamma_k -
-  Gamma_{k-1}) / dt, q the tangential velocity relative to the surface (docs/conventions.md
-  derives the sign; the paper's Gamma is clockwise-positive): ``kutta = None``. Eq. 5 then
-  leaves a pressure jump across the trailing edge, because its dphi/dt is of second order and
-  the surface potential's jump phi_0 - phi_{N-1} between the two trailing-edge control points
-  is not Gamma_k (it is the discrete circulation plus the half-panel integrals, and moves
-  differently while the tail deforms: 0.2-0.5 of max |Cp| on the paper's example). With
-  ``kutta = (c_k, h)`` the condition is Eq. 5's own equal pressures,
-      q_0^2 - q_{N-1}^2 - (|V_0|^2 - |V_{N-1}|^2) + 2 (c_k J_k - h) / dt = 0,
-  J = phi_0 - phi_{N-1} (linear in gamma: the tangential velocities integrated as in
-  :func:`_integrate_surface_potential`) and c_k J_k - h Eq. 5's backward difference of J
-  times dt (the caller's history): no jump is left (docs/method.md). Because sigma is linear in
-  gamma for a given wake panel, either condition is a quadratic in gamma, solved exactly (the
-  converged value of the paper's inner iteration), taking the root continuous with the
-  linearised solution.
+* Unsteady Kutta condition (Eq. 2), equal pressure on the two trailing-edge panels: the
+  paper's Eq. 2a or Eq. 5's own equal pressures (flow.kutta). Because sigma is linear in
+  gamma for a given wake panel, either is a quadratic in gamma, solved exactly (the converged
+  value of the paper's inner iteration), taking the root continuous with the linearised
+  solution.
 * Wake panel (Eqs. 3-4): tangent to the local flow relative to the trailing edge at its
   midpoint, length = that speed times dt; found by fixed-point iteration, each iteration
   re-solving the Kutta problem (the paper's double iteration, Fig. 2).
@@ -41,6 +29,7 @@ from scipy.linalg import lu_solve
 
 from ..body.geometry import Panels
 from ..defaults import wrap_angle
+from . import kutta as kutta_form
 from . import wakepanel
 from .bodymatrix import (
     GL_W,
@@ -130,7 +119,7 @@ def unwrap_angles(raw: np.ndarray, previous: np.ndarray) -> np.ndarray:
     return previous + np.remainder(raw - previous + np.pi, TWO_PI) - np.pi
 
 
-NO_KUTTA_ROOT = "unsteady Kutta condition has no real root (discriminant < 0)"
+NO_KUTTA_ROOT = kutta_form.NO_KUTTA_ROOT
 
 
 def _not_converged(max_iter: int, res_w: float) -> SolverError:
@@ -146,25 +135,6 @@ def _kinematic_wake_panel(vortex_pos, vortex_gamma, core, te, v_te, bis, half_ex
     wk = blob_velocity(vortex_pos, vortex_gamma, core, te[None, :], backend)[0] - v_te
     theta_w = _clamp_to_exterior(float(np.arctan2(wk[1], wk[0])), bis, half_ext)
     return max(float(np.hypot(*wk)) * dt, 1e-6 * P), theta_w
-
-
-def _kutta_residual(q0, qN, lin) -> float:
-    """|Eq. 2| relative to its terms, for the relative tangential speeds q0, qN at the two
-    trailing-edge panels and the equation's remaining (linear) part ``lin``."""
-    return abs(q0**2 - qN**2 + lin) / max(q0**2 + qN**2 + abs(lin), 1e-300)
-
-
-def _kutta_terms(kutta, body, pan, P, gamma_prev, dt):
-    """(L1, L0, wl): the Kutta equation is (q_0)^2 - (q_N-1)^2 + L1 gamma + L0 + (pressure
-    form) 2 c_k (ja + gamma jb) / dt with J = -wl . Q_t (module docstring)."""
-    wl = pan.length.copy()
-    wl[0] *= 0.5
-    wl[-1] *= 0.5
-    if kutta is None:
-        return 2.0 * P / dt, -2.0 * gamma_prev / dt, wl
-    c_k, h = kutta
-    v0, vn = body.v_cp[0], body.v_cp[-1]
-    return 0.0, -float(v0 @ v0 - vn @ vn) - 2.0 * h / dt, wl
 
 
 def solve_instant(
@@ -262,7 +232,7 @@ def _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt, co
         res_w = np.inf
         r_old = None
         relax = 1.0
-        L1, L0, wl = _kutta_terms(kutta, body, pan, P, gamma_prev, dt)
+        L1, L0, wl = kutta_form.terms(kutta, body, pan, P, gamma_prev, dt)
         c_k = 0.0 if kutta is None else kutta[0]
 
         def kutta_pass(delta, theta_w):
@@ -278,7 +248,9 @@ def _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt, co
             # pressure form: J = -wl . Q_t, Q_t = qa + Vt + gamma qb
             l1 = L1 - 2.0 * c_k * float(wl @ qb) / dt
             l0 = L0 - 2.0 * c_k * float(wl @ (qa + Vt)) / dt
-            gamma = _kutta_root(qa[0], qb[0], qa[-1], qb[-1], l1, l0, gamma_prev / P)
+            gamma = kutta_form.root(qa[0], qb[0], qa[-1], qb[-1], l1, l0, gamma_prev / P)
+            if gamma is None:
+                raise SolverError(NO_KUTTA_ROOT)
             return e, Cn, Ct, qa, qb, gamma, sa + gamma * sb, (gamma_prev - gamma * P) / delta
 
         fallback_used = False
@@ -321,7 +293,7 @@ def _solve(body, mats, vortex_pos, vortex_gamma, vortex_beta, gamma_prev, dt, co
             e, Cn, Ct, qa, qb, gamma, sigma, gamma_w = kutta_pass(delta, theta_w)
             fallback_used = True
         qt = qa + Vt + gamma * qb
-        res_k = _kutta_residual(qa[0] + gamma * qb[0], qa[-1] + gamma * qb[-1],
+        res_k = kutta_form.residual(qa[0] + gamma * qb[0], qa[-1] + gamma * qb[-1],
                                 L1 * gamma + L0 - 2.0 * c_k * float(wl @ qt) / dt)
 
     # ---- velocities on the surface (exterior limit), in inertial components
@@ -352,7 +324,7 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
     (wakepanel.iterate); same equations, same results to rounding."""
     pan = body.panels
     P = mats.perimeter
-    L1, L0, wl = _kutta_terms(kutta, body, pan, P, gamma_prev, dt)
+    L1, L0, wl = kutta_form.terms(kutta, body, pan, P, gamma_prev, dt)
     c_k = 0.0 if kutta is None else float(kutta[0])
     u = mats.At.T @ wl
     kt = np.array([L1, L0, c_k, float(u @ (mats.Ainv @ (Vn - Fn))), float(wl @ Ft),
@@ -385,7 +357,7 @@ def _solve_lifting_compiled(body, mats, vortex_pos, vortex_gamma, vortex_beta, g
         fallback_used = True
     Qn, Qt, q = wakepanel.surface_velocity(sigma, gamma, gamma_w, mats.An, mats.At, mats.Bn,
                                            mats.Bt, Cn, Ct, Fn, Ft, pan.normal, pan.tangent)
-    res_k = _kutta_residual(Qt[0] - Vt[0], Qt[-1] - Vt[-1],
+    res_k = kutta_form.residual(Qt[0] - Vt[0], Qt[-1] - Vt[-1],
                             L1 * gamma + L0 - 2.0 * c_k * float(wl @ Qt) / dt)
     res_n = float(np.abs(Qn - Vn).max()) / vscale
     phi, beta = _lifting_potential(body, mats, sigma, gamma, Qt, vortex_pos, vortex_gamma,
@@ -445,24 +417,6 @@ def _clamp_to_exterior(theta: float, bisector: float, half_sector: float,
         ds = wrap_angle(side - bisector)
         d = ds if ds != 0.0 else d
     return bisector + float(np.copysign(half_sector, d))
-
-
-def _kutta_root(qa0, qb0, qaN, qbN, l1, l0, g_prev) -> float:
-    """Root of (qa0 + g qb0)^2 - (qaN + g qbN)^2 + l1 g + l0 = 0 (Eq. 2a: l1 = 2 P / dt,
-    l0 = -2 Gamma_prev / dt) nearest to the previous bound-vortex density g_prev = Gamma_prev / P
-    (continuity in time; the other root is the spurious one). Stable form of the quadratic
-    formula (Numerical Recipes 5.6)."""
-    a2 = qb0 * qb0 - qbN * qbN
-    a1 = 2.0 * (qa0 * qb0 - qaN * qbN) + l1
-    a0 = qa0 * qa0 - qaN * qaN + l0
-    disc = a1 * a1 - 4.0 * a2 * a0
-    if disc < 0.0:
-        raise SolverError(NO_KUTTA_ROOT)
-    qq = -0.5 * (a1 + np.copysign(np.sqrt(disc), a1))
-    if qq == 0.0:
-        return 0.0
-    roots = [a0 / qq] + ([qq / a2] if a2 != 0.0 else [])
-    return float(min(roots, key=lambda g: abs(g - g_prev)))
 
 
 def _free_vortex_angles(pos, beta_prev, anchor, rot) -> np.ndarray:
