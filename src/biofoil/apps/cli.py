@@ -103,17 +103,18 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
 
 @command
 def validate(out: Out, names: list[str] | None = typer.Argument(  # noqa: UP007 (typer needs it)
-                 None, help="Cases to run (default: all)"),
+                 None, help="Cases to run (default: all but the long studies impulse, "
+                 "freeswim)"),
              json_out: bool = typer.Option(False, "--json", help="Print the report as JSON"),
              plots: Path | None = typer.Option(None, "--plots",  # noqa: UP007
                                                   help="Write figures and tables here"),
              quick: bool = typer.Option(False, "--quick", help="Reduced resolution")):
     """Run the named validation cases against their independent references."""
-    from ..studies.validation.cases import CASES, run_validation
+    from ..studies.validation.cases import CASES, EXTRA, run_validation
 
     for n in names or []:
-        if n not in CASES:
-            fail(f"unknown validation case {n!r}; choose from {', '.join(CASES)}")
+        if n not in CASES + EXTRA:
+            fail(f"unknown validation case {n!r}; choose from {', '.join(CASES + EXTRA)}")
     if plots is not None:
         check_writable(plots, directory=True)
     out.detail(f"cases: {', '.join(names or CASES)}; {'quick' if quick else 'full'} resolution")

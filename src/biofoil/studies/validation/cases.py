@@ -277,21 +277,27 @@ def kelvin(results: list[CaseResult]) -> CaseResult:
 
 
 CASES = ["cylinder", "plunge", "wagner", "theodorsen", "steady", "kelvin"]
+# long studies, run only when named (validation/freeswim.py): `biofoil validate impulse freeswim`
+EXTRA = ["impulse", "freeswim"]
 
 
 def run_validation(names: list[str] | None = None, quick: bool = False,
                    progress=None) -> list[CaseResult]:
     """Run the named cases (all by default); ``kelvin`` checks the runs of the others (and
     runs the Wagner case if nothing else ran)."""
+    from . import freeswim as fs
+
     names = names or CASES
-    unknown = [n for n in names if n not in CASES]
+    unknown = [n for n in names if n not in CASES + EXTRA]
     if unknown:
-        raise ValueError(f"unknown validation case {unknown[0]!r}; choose from {CASES}")
+        raise ValueError(f"unknown validation case {unknown[0]!r}; choose from "
+                         f"{CASES + EXTRA}")
     cache: dict = {}
     out: list[CaseResult] = []
     funcs = {"cylinder": lambda: cylinder(quick), "plunge": lambda: plunge(quick),
              "wagner": lambda: wagner(quick, cache), "theodorsen": lambda: theodorsen_case(quick),
-             "steady": lambda: steady(quick, cache)}
+             "steady": lambda: steady(quick, cache), "impulse": lambda: fs.impulse(quick),
+             "freeswim": lambda: fs.freeswim(quick)}
     for name in names:
         if name == "kelvin":
             continue
