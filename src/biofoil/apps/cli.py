@@ -28,6 +28,7 @@ from .cli_output import (
     write,
 )
 from .cli_output import setup as _setup  # noqa: F401 (tests route warnings through cli._setup)
+from .cli_paper import paper
 from .cli_pipeline import errormap, navigate, sweep, train, train_forward, tune
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -269,7 +270,7 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
 
 
 for _cmd in (run, validate, plot, bench, sweep, navigate, train, train_forward, tune, errormap,
-             demo):
+             demo, paper):
     app.command()(_cmd)
 
 
