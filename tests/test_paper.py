@@ -143,3 +143,25 @@ def test_quotes_are_the_papers_words():
     for q in quotes:
         for part in q.split("..."):
             assert _norm(part) in text, part
+
+
+def test_ctrl_c_keeps_what_finished(tmp_path):
+    """Ctrl-C once the sweep has started: exit 130, the figure records are kept and
+    paper.json holds their rows (the unfinished ones null)."""
+    import signal
+
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "biofoil", "paper", "--quick", "-o", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.perf_counter()
+    while not (out / "sweep-quick" / "sweep.json").exists() and p.poll() is None:
+        assert time.perf_counter() - t0 < 300
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert "re-run the same command to resume" in err
+    table = json.loads((out / "paper.json").read_text())
+    done = [e for e in table if e["measured"] is not None]
+    assert {e["figure"] for e in done} >= {"Fig. 4", "Fig. 8", "Fig. 12"}
+    assert any(e["measured"] is None for e in table)

@@ -67,6 +67,8 @@ def paper(out: Out, output: Path = typer.Option(..., "-o", "--output", help="Out
                 write_index(output, table, images,
                             {"quick": quick, "settings": pp.SETTINGS, "version": __version__,
                              "wall_s": out.elapsed(), "reused": reused})
+    except KeyboardInterrupt as exc:  # while tabulating or drawing: the results are on disk
+        stop = exc
     except OSError as exc:  # a full disk: one line, what finished is kept
         write_failed(exc, f"finished figures are kept in {output}; free some space and re-run "
                           "the same command to resume")
