@@ -99,9 +99,11 @@ def test_validate_without_optional_extras():
 
 
 def test_serial_sweep_without_dask(tmp_path):
-    """A one-case sweep in this process (no Dask, no pool) at a coarse step."""
+    """A one-case sweep in this process (no Dask, no pool), short ramps. At the paper's dt:
+    this case (0.52 m/s, 220 deg/s ramps) loses its Kutta root at 4 x or 2 x dt with either
+    load model."""
     out = tmp_path / "sw"
-    p = _py(CLI, "sweep", "--random", "1", "--workers", "0", "--dt", "0.01", "--t-cmd0", "0.2",
+    p = _py(CLI, "sweep", "--random", "1", "--workers", "0", "--dt", "0.0025", "--t-cmd0", "0.2",
             "--dt1", "0.3", "--dt2", "0.1", "-o", out, "-q")
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["done"] == 1, p.stdout

@@ -43,8 +43,10 @@ def _reference_predict(d: dict, x: np.ndarray) -> np.ndarray:
 
 # values the pre-MLP code predicted on these grids (recorded before the change; the paper
 # network's are those of the (20, 20) model shipped until issue [fidelity], kept in
-# tests/data/paper_nn_20x20.json)
+# tests/data/paper_nn_20x20.json; the forward model's those of the one shipped until issue
+# [fidelity] changed the loads, kept in tests/data/forward_model_pre_fidelity.json)
 OLD_PAPER_NN = Path(__file__).resolve().parent / "data" / "paper_nn_20x20.json"
+OLD_FORWARD = Path(__file__).resolve().parent / "data" / "forward_model_pre_fidelity.json"
 PAPER_FIRST = [-106.7273414841474, -107.58629369652967, -101.76065468985635]
 FORWARD_FIRST = [-1.29338626698427, -0.4463811266261867, 0.28992919332407874,
                  1.3826457569426047, -0.20522524243375093, 2.032092483128272]
@@ -64,7 +66,10 @@ def test_shipped_models_predict_as_before_bit_for_bit():
     assert np.array_equal(old.predict(g4), _reference_predict(json.loads(
         OLD_PAPER_NN.read_text()), g4))
     assert np.allclose(old.predict(g4)[:3], PAPER_FIRST, rtol=1e-12, atol=0)
-    assert np.allclose(pf[0], FORWARD_FIRST, rtol=1e-12, atol=0)
+    old_f = forward.load(OLD_FORWARD)
+    assert np.array_equal(old_f.predict(g6), _reference_predict(json.loads(
+        OLD_FORWARD.read_text()), g6))
+    assert np.allclose(old_f.predict(g6)[0], FORWARD_FIRST, rtol=1e-12, atol=0)
     assert isinstance(net, MLP) and isinstance(fm, MLP)
     assert (fm.dt2, fm.chord) == (d6["dt2"], d6["chord"])
 

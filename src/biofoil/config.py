@@ -166,6 +166,9 @@ class Solver(_Strict):
     # unsteady Kutta condition: the paper's Eq. 2a ("circulation") or Eq. 5's own equal
     # trailing-edge pressures ("pressure"; sim.model.UnsteadyFlow, docs/method.md)
     kutta: Literal["circulation", "pressure"] = "circulation"
+    # loads: integrated Eq. 5 pressures ("pressure") or the rate of change of the fluid's
+    # impulse and angular impulse, wake included ("impulse"); sim.model.UnsteadyFlow
+    loads: Literal["pressure", "impulse"] = "impulse"
 
     @model_validator(mode="after")
     def _steps(self):

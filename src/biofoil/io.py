@@ -52,10 +52,11 @@ _VARS = {
 
 _ENERGY = {
     "kinetic_energy_body": "kinetic energy of the rigid body, translation and rotation",
-    "kinetic_energy_fluid": "kinetic energy of the fluid bound to the body, -(rho/2) closed "
-                            "integral of phi V.n ds x span (the free wake's own energy excluded)",
-    "work_deformation": "work of the deforming surface on the fluid since the first instant, "
-                        "closed integral of p (V - V_rigid).n ds dt x span",
+    "kinetic_energy_fluid": "surface term of the fluid's kinetic energy, -(rho/2) closed "
+                            "integral of phi V.n ds x span, phi cut at the trailing edge (the "
+                            "cut and free-wake terms excluded: a convention, docs/method.md)",
+    "work_deformation": "work of the deforming surface on the fluid since t = dt, closed "
+                        "integral of p (V - V_rigid).n ds dt x span, every step",
 }
 
 

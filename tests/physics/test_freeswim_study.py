@@ -47,3 +47,22 @@ def test_energy_budget_of_a_rigid_and_a_deforming_run():
                  t_end=0.35)
     assert b["work_deformation"][-1] > 0.0
     assert np.all(b["kinetic_energy_fluid"] > 0.0)
+
+
+def test_deformation_work_does_not_depend_on_the_output_interval():
+    """The work is integrated at every step (review: integrating only the recorded steps made
+    a linear ramp's work 0.443 J at every = 1 and 0.808 J at every = 7)."""
+    from biofoil.config import parse_case
+    from biofoil.sim.freeswim import run_free
+
+    def work(every):
+        case = parse_case({"schedule": {"times": [0.1, 0.35], "theta_te_deg": [0.0, 20.0]},
+                           "solver": {"t_end": 0.4}, "output": {"n_snapshots": 0,
+                                                                "every": every}})
+        a = run_free(case).arrays()
+        return a["time"], a["work_deformation"]
+
+    t1, w1 = work(1)
+    t7, w7 = work(7)
+    assert not np.isnan(w7).any() and w1[-1] > 0.1
+    np.testing.assert_allclose(w7, np.interp(t7, t1, w1), rtol=1e-12, atol=1e-15)

@@ -76,11 +76,13 @@ def _steady_lifting(S, n):
     mats = body_matrices(p)
     body = BodyInstant(p, np.tile(u, (p.n, 1)), u, np.eye(2))
     g = 0.0
-    for _ in range(300):
+    for _ in range(600):
         sol = solve_instant(body, mats, N2, N0, N0, g, 0.05, 0.002, None)
         if abs(sol.gamma_bound - g) < 1e-12:
             break
         g = sol.gamma_bound
+    else:
+        raise AssertionError("the steady iteration did not converge")
     exact = S.impulse(u, gamma=S.kutta_circulation(u))
     return (fluid_impulse(p, sol, Wake(), 1.0) - exact) / np.abs(exact).max()
 

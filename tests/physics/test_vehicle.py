@@ -75,11 +75,15 @@ def test_paper_schedule_respects_limits_and_bad_schedules_rejected():
 
 
 # --- invariants -----------------------------------------------------------------------------
-def test_straight_glide_stays_straight_and_drag_shrinks_with_panels():
+@pytest.mark.parametrize("loads", ["pressure", "impulse"])
+def test_straight_glide_stays_straight_and_drag_shrinks_with_panels(loads):
+    """Integrated Eq. 5 pressures leave a residual (numerical) d'Alembert drag that shrinks
+    with the panels; the impulse's rate of change has none (the impulse of a steady glide is
+    constant: d'Alembert's theorem)."""
     drag = {}
     for n in (40, 80):
         rec = _free({"times": [0.0], "theta_te_deg": [0.0]}, t_end=0.25,
-                    body={"n_panels": n})
+                    body={"n_panels": n}, solver={"loads": loads})
         a = rec.arrays()
         assert np.abs(a["y"]).max() < 1e-9 * C
         assert np.abs(a["theta"]).max() < 1e-12
@@ -88,7 +92,10 @@ def test_straight_glide_stays_straight_and_drag_shrinks_with_panels():
         speed = np.hypot(a["u"], a["v"])
         assert abs(speed[-1] / speed[0] - 1) < 5e-3  # residual d'Alembert drag only
         drag[n] = float(np.median(a["fx"]))  # residual d'Alembert drag [N], toward +x
-    assert 0 < drag[80] < drag[40]
+    if loads == "pressure":
+        assert 0 < drag[80] < drag[40]
+    else:
+        assert abs(drag[40]) < 1e-9 and abs(drag[80]) < 1e-9
 
 
 def test_mirror_symmetry():

@@ -13,6 +13,11 @@ Deliberate changes since the set was first recorded (before the restructuring, 5
   re-recorded with it (the square's rms error 0.03798 -> 0.03515 c). Nothing else changed.
 * issue [fidelity] 5: navigation and the Gym env default to smooth (C2) trailing-edge ramps:
   navigate_square and env_rollout re-recorded (the error map keeps the paper's linear ramps).
+* issue [fidelity] 2: the force is the rate of change of the fluid's impulse by default
+  ([solver] loads = "impulse"); the sweep samples the state at or just before each command
+  time; the paper sweep, the shipped network ((20, 20) now) and the forward model were
+  regenerated: every figure of the set re-recorded (validate_quick's plunge thrust 0.0734 ->
+  0.0767, the square's rms 0.0312 -> 0.0389 c).
 
 The quick set is reproduced by ``tests/regression/test_regression.py`` (compiled path to 1e-10
 relative, NumPy path to 1e-9 on a subset). Every figure is produced through the public

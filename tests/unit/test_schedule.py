@@ -73,3 +73,42 @@ def test_smooth_command_leaves_a_ramp_c2_and_keeps_the_rate_limit():
 def test_bad_ramp_name_is_refused():
     with pytest.raises(ValueError, match="ramp"):
         Schedule((0.0, 1.0), (0.0, 0.1), ramp="cubic")
+
+
+def test_smooth_command_left_while_accelerating_at_the_limit_stays_bounded():
+    """A ramp left at 99.9 % of the rate limit and still accelerating (review: the search
+    used to grow the duration without bound, 3.95e153 s, the tail passing 68 deg): the
+    duration stays within 20 x the floor and the ramp within both limits, C2 at the start."""
+    s = smooth_command(0.0, D(4.936), D(239.79), D(110.0), D(-30.0), 0.25, D(240.0), D(30.0))
+    assert s.times[1] - s.times[0] <= 20 * 0.25
+    assert s.peak_rate() <= D(240.0) * (1 + 1e-9) and s.peak_angle() <= D(30.0) * (1 + 1e-6)
+    assert s.ramp == "smooth" and s.accel(0.0) == pytest.approx(D(110.0))
+
+
+def test_smooth_command_keeps_the_angle_limit_when_moving_toward_it():
+    """Moving at 200 deg/s toward +30 deg from 25 deg: a quintic of the 0.05 s floor would
+    pass 30 deg; the chosen ramp keeps within +-30 deg and the rate limit, C2 at the start."""
+    s = smooth_command(0.0, D(25.0), D(200.0), 0.0, D(30.0), 0.05, D(240.0), D(30.0))
+    assert s.peak_angle() <= D(30.0) * (1 + 1e-6)
+    assert s.peak_rate() <= D(240.0) * (1 + 1e-9)
+    assert s.ramp == "smooth" and s.rate(0.0) == pytest.approx(D(200.0))
+
+
+@pytest.mark.parametrize("interval, smooth_min", [(0.25, 1.0), (0.1, 0.9)])
+def test_random_command_sequences_stay_within_the_limits(interval, smooth_min):
+    """500 random commands every ``interval`` (ramp floor 0.25 s; at 0.1 s each ramp is left
+    mid-way): angle within 30 deg and rate within 240 deg/s always; C2 (smooth) at every
+    command at the navigation default (0.25 s), and at >= 90 % of them at 0.1 s (measured
+    95 %: the rest are linear ramps, a ramp left accelerating near a limit)."""
+    rng = np.random.default_rng(3)
+    t, sch = 0.0, Schedule((0.0,), (0.0,))
+    n_smooth = 0
+    for _ in range(500):
+        cmd = D(30.0) * rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 1.0)
+        sch = smooth_command(t, sch.angle(t), sch.rate(t), sch.accel(t), cmd, 0.25, D(240.0),
+                             D(30.0))
+        assert sch.peak_angle() <= D(30.0) * (1 + 1e-6)
+        assert sch.peak_rate() <= D(240.0) * (1 + 1e-9)
+        n_smooth += sch.ramp == "smooth"
+        t += interval
+    assert n_smooth >= smooth_min * 500

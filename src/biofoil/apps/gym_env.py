@@ -302,7 +302,8 @@ class WaypointEnv(gym.Env):
         ramp = abs(cmd - now) / self.max_rate
         if self.ramp == "smooth":
             sw.command(smooth_command(t0, now, sw.schedule.rate(t0), sw.schedule.accel(t0),
-                                      cmd, self.control_interval_s, self.max_rate))
+                                      cmd, self.control_interval_s, self.max_rate,
+                                      self.max_te))
         else:
             if self.ramp == "interval":
                 ramp = max(self.control_interval_s, ramp)

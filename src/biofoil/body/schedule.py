@@ -95,16 +95,35 @@ class Schedule:
         """Deflection acceleration [rad/s^2] at t (linear: 0 between knots, a delta at them)."""
         return self._derivative(t, 2)
 
+    def _segment_extremes(self, i: int) -> tuple[float, float]:
+        """(max |rate| [rad/s], max |angle| [rad]) over ramp i, exactly: the polynomials'
+        values at the ends and at the real roots of their derivatives inside."""
+        if self.ramp == "linear":
+            h = self.times[i + 1] - self.times[i]
+            return (abs(self.angles[i + 1] - self.angles[i]) / h,
+                    max(abs(self.angles[i]), abs(self.angles[i + 1])))
+        P = np.polynomial.polynomial
+        c = self._segs[i]
+        h = self.times[i + 1] - self.times[i]
+        out = []
+        for poly in (P.polyder(c), c):
+            crit = [0.0, 1.0] + [r.real for r in np.roots(P.polyder(poly)[::-1])
+                                 if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
+            out.append(max(abs(P.polyval(x, poly)) for x in crit))
+        return out[0] / h, out[1]
+
     def peak_rate(self) -> float:
-        """max |rate| over the schedule [rad/s] (smooth: sampled at 201 points a segment)."""
+        """max |rate| over the schedule [rad/s]."""
         if len(self.times) < 2:
             return 0.0
-        if self.ramp == "linear":
-            return float(np.max(np.abs(np.diff(self.angles) / np.diff(self.times))))
-        s = np.linspace(0.0, 1.0, 201)
-        return max(float(np.max(np.abs(np.polynomial.polynomial.polyval(
-            s, np.polynomial.polynomial.polyder(c))))) / (b - a)
-            for c, a, b in zip(self._segs, self.times, self.times[1:], strict=False))
+        return max(self._segment_extremes(i)[0] for i in range(len(self.times) - 1))
+
+    def peak_angle(self) -> float:
+        """max |angle| over the schedule [rad] (a smooth ramp that starts moving can pass
+        its end angle)."""
+        if len(self.times) < 2:
+            return float(abs(self.angles[0]))
+        return max(self._segment_extremes(i)[1] for i in range(len(self.times) - 1))
 
     def check_limits(self, max_angle: float, max_rate: float) -> str:
         """Empty string if within limits, else what breaks them."""
@@ -114,10 +133,7 @@ class Schedule:
             return (f"angle {np.degrees(a[i]):.6g} deg at t = {self.times[i]:g} s exceeds "
                     f"+-{np.degrees(max_angle):.6g} deg")
         if len(a) > 1:
-            k = SMOOTH_PEAK if self.ramp == "smooth" else 1.0
-            r = k * np.diff(a) / np.diff(self.times)
-            if self.ramp == "smooth" and (self.start_rate or self.start_accel):
-                r[0] = self.peak_rate()
+            r = np.array([self._segment_extremes(i)[0] for i in range(len(a) - 1)])
             if np.any(np.abs(r) > max_rate * (1 + 1e-12)):
                 i = int(np.argmax(np.abs(r)))
                 peak = " peak" if self.ramp == "smooth" else ""
@@ -128,19 +144,42 @@ class Schedule:
 
 
 def smooth_command(t0: float, now: float, rate: float, accel: float, cmd: float,
-                   min_duration: float, max_rate: float) -> Schedule:
+                   min_duration: float, max_rate: float,
+                   max_angle: float = np.inf) -> Schedule:
     """A smooth ramp from the present (angle ``now``, ``rate``, ``accel``) at ``t0`` to ``cmd``
-    at rest: C2 at t0 whatever the ramp being left, over the shortest duration >= min_duration
-    whose peak rate stays within ``max_rate`` [rad/s] (1 % steps, then bisection to 0.1 %)."""
-    def peak(h):
-        return Schedule((t0, t0 + h), (now, cmd), "smooth", rate, accel).peak_rate()
+    at rest: C2 at t0 whatever the ramp being left. Its duration is the shortest of at least
+    ``min_duration`` [s] whose peak rate stays within ``max_rate`` [rad/s] and whose angle
+    within ``max_angle`` [rad] (a geometric search over 1/20 to 20 x min_duration, refined by
+    bisection to 1e-4 relative); a shorter one only where the tail must stop sooner to keep
+    the angle limit (a ramp left at speed toward it). Where no duration meets both (a ramp
+    left while accelerating at the rate limit: the acceleration term grows with the
+    duration), a linear ramp at the rate limit from the present angle is returned instead
+    (C0 there, but within the limits; at the navigation defaults, whose ramps end before the
+    next command, this never happens: tests/unit/test_schedule.py)."""
+    def excess(h):
+        s = Schedule((t0, t0 + h), (now, cmd), "smooth", rate, accel)
+        over = ((s.peak_angle() - max_angle) / max(max_angle, 1e-300)
+                if np.isfinite(max_angle) else 0.0)
+        return max(s.peak_rate() / max_rate - 1.0, over, 0.0)
 
-    h = max(min_duration, SMOOTH_PEAK * abs(cmd - now) / max_rate, 1e-9)
-    if peak(h) > max_rate and abs(rate) < max_rate:
-        lo = h
-        while peak(h) > max_rate:
-            lo, h = h, h * 1.25
-        for _ in range(12):
-            mid = 0.5 * (lo + h)
-            lo, h = (mid, h) if peak(mid) > max_rate else (lo, mid)
+    def refine(lo, hi):
+        """The boundary between an infeasible ``lo`` and a feasible ``hi``."""
+        while abs(hi - lo) > 1e-4 * hi:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if excess(mid) > 1e-9 else (lo, mid)
+        return hi
+
+    h0 = max(min_duration, 1e-6)
+    if excess(h0) <= 1e-9:  # the usual case: a ramp from rest within the limits
+        return Schedule((t0, t0 + h0), (now, cmd), "smooth", rate, accel)
+    up = h0 * np.geomspace(1.0, 20.0, 41)
+    ok = [i for i in range(1, len(up)) if excess(up[i]) <= 1e-9]
+    if ok:
+        h = refine(float(up[ok[0] - 1]), float(up[ok[0]]))
+    else:
+        down = h0 * np.geomspace(1.0, 0.05, 41)
+        ok = [i for i in range(1, len(down)) if excess(down[i]) <= 1e-9]
+        if not ok:
+            return Schedule((t0, t0 + max(h0, abs(cmd - now) / max_rate)), (now, cmd))
+        h = refine(float(down[ok[0] - 1]), float(down[ok[0]]))  # the longest below the floor
     return Schedule((t0, t0 + h), (now, cmd), "smooth", rate, accel)

@@ -251,7 +251,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
         now, t0 = sw.theta_te(), sw.t
         if ramp == "smooth":
             sw.command(smooth_command(t0, now, sw.schedule.rate(t0), sw.schedule.accel(t0), cmd,
-                                      DT2, max_rate))
+                                      DT2, max_rate, max_te))
         else:
             sw.command(Schedule((t0, t0 + max(DT2, abs(cmd - now) / max_rate)), (now, cmd)))
         res.t_sample.append(t0)

@@ -25,7 +25,7 @@ from ..flow.singularities import resolve_backend
 from .clock import Simulation, StepOutput
 from .dynamics import COUPLINGS, RigidBody, RigidState, added_mass, backward_difference
 from .model import rotation
-from .record import FreeRecord, SnapshotRecorder, VehicleRecorder
+from .record import FreeRecord, SnapshotRecorder, VehicleRecorder, WorkRecorder
 from .simulation import case_flow
 
 
@@ -164,7 +164,8 @@ class Swimmer:
         times."""
         rec = self.new_record()
         return [VehicleRecorder(rec, self, every),
-                SnapshotRecorder(rec, snapshot_times(self.case), self.dt)]
+                SnapshotRecorder(rec, snapshot_times(self.case), self.dt),
+                WorkRecorder(rec, self)]
 
     def outline(self) -> np.ndarray:
         """Inertial body outline (N+1, 2) at the current state and deflection."""

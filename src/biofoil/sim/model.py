@@ -25,7 +25,14 @@ from ..flow import wakepanel
 from ..flow.loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
 from ..flow.panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
 from ..flow.singularities import resolve_backend
-from ..flow.wake import Wake, amalgamate, keep_out_of_body, shed_and_convect
+from ..flow.wake import (
+    Wake,
+    amalgamate,
+    fluid_impulse,
+    keep_out_of_body,
+    shed_and_convect,
+    vortex_moments,
+)
 
 
 def rotation(theta: float) -> np.ndarray:
@@ -59,6 +66,10 @@ class FlowState:
     phi_hist     the last (up to 3) surface potentials, for Eq. 5's dphi/dt
     guess_body   the last wake panel (Delta [m], angle in the body frame [rad]): the next
                  Basu-Hancock iteration's starting guess
+    imp_hist     the last (up to 3) fluid impulses (P_x, P_y) [per unit span] (loads =
+                 "impulse")
+    imp_offset   the free vortices' impulse per unit density changed by amalgamation and by
+                 vortices moved out of the body (no force did it)
     n_adv        steps advanced (the amalgamation's parity)
     vortices_moved, vortices_merged   counters (wake.keep_out_of_body, wake.amalgamate)
     """
@@ -67,12 +78,15 @@ class FlowState:
     gamma_bound: float = 0.0
     phi_hist: list = field(default_factory=list)
     guess_body: tuple[float, float] | None = None
+    imp_hist: list = field(default_factory=list)
+    imp_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
     n_adv: int = 0
     vortices_moved: int = 0
     vortices_merged: int = 0
 
 
 KUTTA = ("pressure", "circulation")
+LOADS = ("pressure", "impulse")
 
 
 class UnsteadyFlow:
@@ -89,13 +103,20 @@ class UnsteadyFlow:
                the unsteady Kutta condition as Eq. 5's equal pressures on the two trailing-edge
                panels, with Eq. 5's own backward difference of the potential's jump (no
                pressure jump left at the TE; flow.panel's module docstring says what differs)
+    loads      "pressure" (default): force and moment by integrating the Eq. 5 pressures;
+               "impulse": the force F = -dP/dt of the fluid's impulse (wake.fluid_impulse,
+               wake included) by Eq. 5's backward difference, the moment the pressures'
+               (Cp is still Eq. 5's)
     """
 
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
                  lifting: bool = True, u_ref: float = 1.0, rho: float = PAPER.rho,
                  tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False,
                  amalgamation: tuple[float, float] | None = None, backend: str | None = None,
-                 kutta: str = "circulation"):
+                 kutta: str = "circulation", loads: str = "pressure"):
+        if loads not in LOADS:
+            raise ValueError(f"loads must be one of {LOADS}, got {loads!r}")
+        self.load_model = loads
         if kutta not in KUTTA:
             raise ValueError(f"kutta must be one of {KUTTA}, got {kutta!r}")
         self.kutta = kutta
@@ -176,8 +197,11 @@ class UnsteadyFlow:
     def keep_wake_outside(self, body: BodyInstant) -> None:
         """On return no free vortex lies inside the placed body (wake.keep_out_of_body)."""
         st = self.state
+        before = vortex_moments(st.wake) if self.load_model == "impulse" else None
         st.wake, moved = keep_out_of_body(st.wake, body.panels, self.core)
         st.vortices_moved += moved
+        if moved and before is not None:
+            st.imp_offset += vortex_moments(st.wake) - before
 
     def solve_unknowns(self, body: BodyInstant, pose: Pose) -> Instant:
         """On return: the N + 3 unknowns satisfy no penetration (Eq. 1), Kelvin, the unsteady
@@ -222,8 +246,22 @@ class UnsteadyFlow:
             cp, fx, fy, m = pressure_and_loads(sol.q, body.v_cp, dpdt, self.u_ref, pan.normal,
                                                pan.length, pan.mid, pose.x, pose.y)
         qref = 0.5 * self.rho * self.u_ref**2
-        return StepResult(t, pose, pan, body.v_cp, sol, cp, qref * fx, qref * fy, qref * m,
+        fx, fy, m = qref * fx, qref * fy, qref * m
+        if self.load_model == "impulse":
+            fx, fy = self._impulse_force(pan, sol)
+        return StepResult(t, pose, pan, body.v_cp, sol, cp, fx, fy, m,
                           st.wake.circulation + sol.wake_panel_circulation)
+
+    def _impulse_force(self, pan, sol) -> tuple[float, float]:
+        """Force per unit span from the rate of change of the fluid's impulse (Lamb art. 119;
+        Saffman 3.2; wake.fluid_impulse, wake included): F = -dP/dt by loads.dphi_dt's
+        backward difference, without the changes no force made (amalgamation, vortices moved
+        out of the body). The moment stays the pressures' (docs/method.md says why)."""
+        st = self.state
+        P = fluid_impulse(pan, sol, st.wake, self.rho, self.backend) - self.rho * st.imp_offset
+        st.imp_hist = (st.imp_hist + [P])[-3:]
+        d = dphi_dt(st.imp_hist, self.dt)
+        return -float(d[0]), -float(d[1])
 
     # -- phase 6 --------------------------------------------------------------------------
     def advance(self, res: StepResult) -> None:
@@ -236,8 +274,11 @@ class UnsteadyFlow:
         st.n_adv += 1
         if self.amalgamation is not None:
             d_far, frac = self.amalgamation
+            before = vortex_moments(st.wake) if self.load_model == "impulse" else None
             st.wake, n = amalgamate(st.wake, np.array([res.pose.x, res.pose.y]), d_far,
                                     frac, st.n_adv, self.backend)
+            if n and before is not None:
+                st.imp_offset += vortex_moments(st.wake) - before
             st.vortices_merged += n
         st.gamma_bound = res.sol.gamma_bound
         if self.lifting:

@@ -182,7 +182,6 @@ class VehicleRecorder(FlowRecorder):
         self.mass, self.span, self.rho = swimmer.rigid.mass, swimmer.span, swimmer.flow.rho
         self.inertia, self.u_ref = swimmer.rigid.inertia, swimmer.flow.u_ref
         self.backend = swimmer.flow.backend
-        self._work, self._power = 0.0, None
 
     def record(self, out: StepOutput) -> None:
         r, rec = out.instant, self.rec
@@ -194,13 +193,30 @@ class VehicleRecorder(FlowRecorder):
         p = r.pose
         rec.kinetic_energy_body.append(0.5 * self.mass * (p.u**2 + p.v**2)
                                        + 0.5 * self.inertia * p.omega**2)
-        ke, power = body_energy(r, self.rho, self.span, self.u_ref)
-        # the work since the first recorded instant, trapezoidal in the recorded steps
-        if self._power is not None:
-            self._work += 0.5 * (power + self._power[1]) * (out.t - self._power[0])
-        self._power = (out.t, power)
-        rec.kinetic_energy_fluid.append(ke)
-        rec.work_deformation.append(self._work)
+        rec.kinetic_energy_fluid.append(body_energy(r, self.rho, self.span, self.u_ref)[0])
+        rec.work_deformation.append(float("nan"))  # WorkRecorder fills it in
+
+
+class WorkRecorder(Recorder):
+    """The deformation work, integrated at every step (trapezoidal, from the first instant
+    t = dt) whatever ``output.every`` is, written into the FreeRecord's work_deformation at
+    the steps the VehicleRecorder before it in the clock's list recorded."""
+
+    every = 1
+
+    def __init__(self, rec: FreeRecord, swimmer):
+        self.rec, self.span, self.rho = rec, swimmer.span, swimmer.flow.rho
+        self.u_ref = swimmer.flow.u_ref
+        self.work, self._last = 0.0, None
+
+    def record(self, out: StepOutput) -> None:
+        power = body_energy(out.instant, self.rho, self.span, self.u_ref)[1]
+        if self._last is not None:
+            self.work += 0.5 * (power + self._last[1]) * (out.t - self._last[0])
+        self._last = (out.t, power)
+        rec = self.rec
+        if rec.work_deformation and rec.time and rec.time[-1] == out.instant.t:
+            rec.work_deformation[-1] = self.work
 
 
 class SnapshotRecorder(Recorder):

@@ -68,7 +68,8 @@ def case_flow(case, contour: np.ndarray, ref: np.ndarray, lifting: bool,
     return UnsteadyFlow(contour, ref, s.dt, s.core_c * c, lifting=lifting, u_ref=case.u_ref,
                         rho=s.rho, tol=s.tol, max_iter=s.max_iter,
                         wake_fallback=s.wake_fallback == "kinematic",
-                        amalgamation=amalgamation(s, c), backend=backend, kutta=s.kutta)
+                        amalgamation=amalgamation(s, c), backend=backend, kutta=s.kutta,
+                        loads=s.loads)
 
 
 class PrescribedBody:

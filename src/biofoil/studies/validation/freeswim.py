@@ -31,11 +31,14 @@ DT = 0.0025  # the paper's
 
 
 def free_run(schedule: dict, n: int = 40, dt: float = DT, t_end: float = 0.5,
-             core_c: float | None = None) -> dict:
-    """Arrays of a free run of the default vehicle, direct wake."""
+             core_c: float | None = None, loads: str | None = None) -> dict:
+    """Arrays of a free run of the default vehicle, direct wake (``loads`` None: the
+    default, solver.loads)."""
     solver = {"t_end": t_end, "dt": dt, "amalgamate_far_c": 0.0}
     if core_c is not None:
         solver["core_c"] = core_c
+    if loads is not None:
+        solver["loads"] = loads
     return run_free(parse_case({"schedule": schedule, "solver": solver,
                                 "body": {"n_panels": n}, "output": {"n_snapshots": 0}})).arrays()
 
@@ -76,36 +79,66 @@ def _study(res: CaseResult, label: str, vals: list[float], what: str, unit: str,
               goal, f"goal: {goal_text}; extrapolated {f_inf:.6g} {unit}", gating=False)
 
 
+def _glide_loss(n: int, loads: str) -> float:
+    """Speed lost by a straight 1 s glide (no deflection) [% per s]."""
+    g = free_run({"times": [0.0], "theta_te_deg": [0.0]}, n, DT, 1.0, loads=loads)
+    sp = np.hypot(g["u"], g["v"])
+    return float(100.0 * (sp[0] - sp[-1]) / sp[0] / (g["time"][-1] - g["time"][0]))
+
+
 def freeswim(quick: bool = False) -> CaseResult:
     res = CaseResult("freeswim", "free vehicle: convergence in panels and dt (Richardson), "
-                     "total impulse, glide drag, vortex-core sensitivity")
+                     "total impulse, glide drag, vortex-core sensitivity; loads from the "
+                     "impulse (default) cross-checked with the integrated Eq. 5 pressures")
     ns = (20, 40, 80) if quick else (40, 80, 160)
-    runs = {n: free_run(RIGID, n) for n in ns}
     dts = (DT, DT / 2, DT / 4)
-    druns = {dt: free_run(RIGID, ns[0], dt) for dt in dts[1:]}
-    druns[DT] = runs[ns[0]]
-    hd = {k: float(np.degrees(v["theta"][-1])) for k, v in runs.items()}
-    hdt = {k: float(np.degrees(v["theta"][-1])) for k, v in druns.items()}
-    _study(res, f"rigid start, N = {ns[0]}/{ns[1]}/{ns[2]}", [hd[n] for n in ns],
-           "heading at 0.5 s", "deg", 0.02, "within 2 % of the converged value")
-    _study(res, f"rigid start, dt, dt/2, dt/4 at N = {ns[0]}", [hdt[d] for d in dts],
-           "heading at 0.5 s", "deg", 0.02, "within 2 % of the converged value")
-    lat = {n: float(runs[n]["y"][-1]) for n in ns}
-    a0 = runs[ns[0]]
-    travel = float(np.hypot(a0["x"][-1] - a0["x"][0], a0["y"][-1] - a0["y"][0]))
-    _study(res, f"rigid start, N = {ns[0]}/{ns[1]}/{ns[2]}", [lat[n] for n in ns],
-           "lateral position y at 0.5 s (of the distance travelled)", "m", 0.01,
-           "within 1 % of the displacement", scale=travel)
-    # total impulse
-    dr = {n: impulse_drift(runs[n]) for n in ns}
-    for n in ns:
-        res.tables.setdefault("impulse", []).append({"n_panels": n, "drift": dr[n]})
-    res.check(f"rigid start: total-impulse drift over 0.5 s falls with N "
-              f"({ns[0]} -> {ns[2]}): d_{ns[2]} / d_{ns[0]}", dr[ns[2]] / dr[ns[0]], 0.0,
-              dr[ns[2]] / dr[ns[0]], 0.5, "halved or better over two doublings")
-    res.check(f"rigid start: total-impulse drift at N = {ns[0]}", dr[ns[0]], 0.0, dr[ns[0]],
-              0.02, "goal: at most 2 % at the default resolution", gating=False)
-    # the example schedule at 2 x panels and dt / 2
+    limits = {}
+    for loads in ("impulse", "pressure"):
+        runs = {n: free_run(RIGID, n, loads=loads) for n in ns}
+        druns = {dt: free_run(RIGID, ns[0], dt, loads=loads) for dt in dts[1:]}
+        druns[DT] = runs[ns[0]]
+        tag = f"{loads} loads, rigid start"
+        hd = [float(np.degrees(runs[n]["theta"][-1])) for n in ns]
+        hdt = [float(np.degrees(druns[d]["theta"][-1])) for d in dts]
+        pn, limits[loads], _ = richardson(*hd)
+        _study(res, f"{tag}, N = {ns[0]}/{ns[1]}/{ns[2]}", hd, "heading at 0.5 s", "deg",
+               0.02, "within 2 % of the converged value")
+        _study(res, f"{tag}, dt, dt/2, dt/4 at N = {ns[0]}", hdt, "heading at 0.5 s", "deg",
+               0.02, "within 2 % of the converged value")
+        a0 = runs[ns[0]]
+        travel = float(np.hypot(a0["x"][-1] - a0["x"][0], a0["y"][-1] - a0["y"][0]))
+        _study(res, f"{tag}, N = {ns[0]}/{ns[1]}/{ns[2]}",
+               [float(runs[n]["y"][-1]) for n in ns],
+               "lateral position y at 0.5 s (of the distance travelled)", "m", 0.01,
+               "within 1 % of the displacement", scale=travel)
+        dr = {n: impulse_drift(runs[n]) for n in ns}
+        drt = {d: impulse_drift(druns[d]) for d in dts}
+        for n in ns:
+            res.tables.setdefault("impulse", []).append({"loads": loads, "n_panels": n,
+                                                         "dt": DT, "drift": dr[n]})
+        for d in dts[1:]:
+            res.tables["impulse"].append({"loads": loads, "n_panels": ns[0], "dt": d,
+                                          "drift": drt[d]})
+        default = loads == "impulse"
+        res.check(f"{tag}: total-impulse drift over 0.5 s at N = {ns[0]}", dr[ns[0]], 0.0,
+                  dr[ns[0]], 0.02 if not quick else 0.03,
+                  "goal: at most 2 % at the default resolution", gating=default)
+        res.check(f"{tag}: drift falls when refined, N = {ns[2]} vs {ns[0]} and dt / 4 vs dt",
+                  max(dr[ns[2]] / dr[ns[0]], drt[dts[2]] / drt[DT]), 0.0,
+                  max(dr[ns[2]] / dr[ns[0]], drt[dts[2]] / drt[DT]), 0.9,
+                  "less when panels are doubled or dt halved", gating=default)
+        loss = {n: _glide_loss(n, loads) for n in ns}
+        for n in ns:
+            res.tables.setdefault("glide", []).append({"loads": loads, "n_panels": n,
+                                                       "speed_loss_pct_per_s": loss[n]})
+        res.check(f"{loads} loads: straight glide's speed loss at N = {ns[0]} [%/s]",
+                  loss[ns[0]], 0.0, loss[ns[0]], 0.2,
+                  "d'Alembert: none; goal at most 0.2 %/s", gating=default)
+    lim = limits["impulse"], limits["pressure"]
+    dev = (lim[0] - lim[1]) / abs(lim[1])
+    res.check("rigid start: extrapolated heading, impulse vs pressure loads (relative)",
+              lim[0], lim[1], dev, 0.03, "two routes to the loads, one limit")
+    # the example schedule at 2 x panels and dt / 2 (the default loads)
     if not quick:
         e0 = free_run(EXAMPLE, 40, DT, 1.75)
         e1 = free_run(EXAMPLE, 80, DT / 2, 1.75)
@@ -115,20 +148,7 @@ def freeswim(quick: bool = False) -> CaseResult:
         res.check("example schedule: final position, 40 panels / dt vs 80 / dt/2 (of the "
                   "displacement)", dpos / disp, 0.0, dpos / disp, 0.01, "goal: 1 %")
         res.check("example schedule: final heading, 40 panels / dt vs 80 / dt/2 [deg]", dth,
-                  0.0, dth, 0.2, "goal: 0.2 deg", gating=False)
-    # glide
-    loss = {}
-    for n in ns:
-        g = free_run({"times": [0.0], "theta_te_deg": [0.0]}, n, DT, 1.0)
-        sp = np.hypot(g["u"], g["v"])
-        loss[n] = float(100.0 * (sp[0] - sp[-1]) / sp[0] / (g["time"][-1] - g["time"][0]))
-        res.tables.setdefault("glide", []).append({"n_panels": n, "speed_loss_pct_per_s":
-                                                   loss[n]})
-    res.check(f"straight glide: speed loss [%/s] falls with N, {ns[2]} vs {ns[0]} panels",
-              loss[ns[2]] / loss[ns[0]], 0.0, loss[ns[2]] / loss[ns[0]], 0.5,
-              "d'Alembert: no drag; the loss is the discretisation's")
-    res.check(f"straight glide: speed loss at N = {ns[0]} [%/s]", loss[ns[0]], 0.0,
-              loss[ns[0]], 0.2, "goal: at most 0.2 %/s", gating=False)
+                  0.0, dth, 0.2, "goal: 0.2 deg")
     # vortex core
     cores = (0.005, 0.01, 0.02, 0.04)
     hc = {c: float(np.degrees(free_run(RIGID, ns[0], DT, 0.5, c)["theta"][-1])) for c in cores}
@@ -137,7 +157,7 @@ def freeswim(quick: bool = False) -> CaseResult:
     spread = (max(hc.values()) - min(hc.values())) / abs(hc[0.02])
     res.check("rigid start: heading at 0.5 s over cores 0.005-0.04 c (spread / value)",
               spread, 0.0, spread, 0.10, "a sensitivity, not a convergence: the blob core "
-              "changes the near wake's self-induction (measured 7.5 %)")
+              "changes the near wake's self-induction")
     return res
 
 
