@@ -44,6 +44,8 @@ _VARS = {
     "n_vortices": ("1", "number of shed vortices before the step"),
     "wake_fallback": ("1", "1 where the wake-panel iteration found no fixed point and the "
                       "kinematic wake panel was used"),
+    "power": ("W m-1", "rate of work of the body surface on the fluid, closed integral of p "
+              "V.n ds (Eq. 5 pressures; whole span [W] for the vehicle)"),
     "kutta_fallback": ("1", "1 where Eq. 5's Kutta form had no real root and the paper's "
                        "Eq. 2a was used"),
     "te_pressure_jump": ("1", "|Cp_0 - Cp_N-1| / max |Cp|: residual pressure jump across the "
@@ -116,6 +118,7 @@ def _vehicle_variables(ds, rec) -> None:
         ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float),
                  {"units": "N s", "long_name": f"total impulse of body plus fluid (wake "
                   f"included), inertial {k[-1]}; conserved for a free body"})
+    ds["power"].attrs.update({"units": "W", "span": rec.span})
     for k, long in _ENERGY.items():
         ds[k] = ("time", np.asarray(getattr(rec, k), dtype=float), {"units": "J",
                  "long_name": long})

@@ -27,6 +27,15 @@ def te_pressure_jump(cp: np.ndarray) -> float:
     return float(abs(cp[0] - cp[-1]) / max(float(np.abs(cp).max()), 1e-300))
 
 
+def surface_power(r: StepResult, rho: float, u_ref: float) -> float:
+    """Rate of work of the body surface on the fluid per unit span [W/m]: closed integral of
+    p (V . n) ds with the Eq. 5 pressure and the surface velocity V (rigid motion and
+    deformation; the surface pushes the fluid with p n ds). Garrick's heave power is the
+    reference (docs/validation.md)."""
+    vn = np.einsum("ik,ik->i", r.v_cp, r.panels.normal)
+    return 0.5 * rho * u_ref**2 * float(np.sum(r.cp * vn * r.panels.length))
+
+
 def body_energy(r: StepResult, rho: float, span: float, u_ref: float) -> tuple[float, float]:
     """(kinetic energy of the fluid bound to the body [J], deformation power [W]), whole span.
 
@@ -78,6 +87,7 @@ class Record:
     wake_fallback: list = field(default_factory=list)
     te_pressure_jump: list = field(default_factory=list)
     kutta_fallback: list = field(default_factory=list)
+    power: list = field(default_factory=list)   # per unit span (x span for the vehicle)
     final_wake: np.ndarray | None = None
     vortices_moved: int = 0  # shed vortices pushed back out of the body (wake.keep_out_of_body)
     vortices_merged: int = 0  # far-wake amalgamations (wake.amalgamate)
@@ -99,9 +109,14 @@ class Record:
                           ("kutta_fallback", float(r.sol.kutta_fallback))):
             getattr(self, name).append(val)
         self.te_pressure_jump.append(te_pressure_jump(r.cp))
+        self.power.append(self.span_factor() * surface_power(r, self.rho, self.u_ref))
         self.cp.append(r.cp.copy())
         self.panel_x.append(r.panels.mid[:, 0].copy())
         self.panel_y.append(r.panels.mid[:, 1].copy())
+
+    def span_factor(self) -> float:
+        """1 (per unit span); the vehicle's records are whole-span."""
+        return 1.0
 
     def trim(self) -> None:
         """Cut every history to the length of the shortest (an interrupt can land between
@@ -140,6 +155,9 @@ class FreeRecord(Record):
     work_deformation: list = field(default_factory=list)      # since the start [J]
     snapshots: list = field(default_factory=list)  # (t, outline (N+1, 2), wake (M, 3))
     added_mass_body: np.ndarray | None = None      # whole span, about the cg, undeformed
+
+    def span_factor(self) -> float:
+        return self.span
 
     def coefficients(self) -> dict[str, np.ndarray]:
         """cx, cy, cm of the whole vehicle: F / (q_ref c span), M / (q_ref c^2 span)."""

@@ -277,8 +277,9 @@ def kelvin(results: list[CaseResult]) -> CaseResult:
 
 
 CASES = ["cylinder", "plunge", "wagner", "theodorsen", "steady", "kelvin"]
-# long studies, run only when named (validation/freeswim.py): `biofoil validate impulse freeswim`
-EXTRA = ["impulse", "freeswim"]
+# long studies, run only when named (validation/freeswim.py, swim.py):
+# `biofoil validate impulse freeswim swim`
+EXTRA = ["impulse", "freeswim", "swim"]
 
 
 def run_validation(names: list[str] | None = None, quick: bool = False,
@@ -286,6 +287,7 @@ def run_validation(names: list[str] | None = None, quick: bool = False,
     """Run the named cases (all by default); ``kelvin`` checks the runs of the others (and
     runs the Wagner case if nothing else ran)."""
     from . import freeswim as fs
+    from . import swim as sw
 
     names = names or CASES
     unknown = [n for n in names if n not in CASES + EXTRA]
@@ -297,7 +299,7 @@ def run_validation(names: list[str] | None = None, quick: bool = False,
     funcs = {"cylinder": lambda: cylinder(quick), "plunge": lambda: plunge(quick),
              "wagner": lambda: wagner(quick, cache), "theodorsen": lambda: theodorsen_case(quick),
              "steady": lambda: steady(quick, cache), "impulse": lambda: fs.impulse(quick),
-             "freeswim": lambda: fs.freeswim(quick)}
+             "freeswim": lambda: fs.freeswim(quick), "swim": lambda: sw.swim(quick)}
     for name in names:
         if name == "kelvin":
             continue
