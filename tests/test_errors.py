@@ -79,11 +79,8 @@ def ws(tmp_path_factory) -> Path:
         "threecol.dat": "title\n" + "1 0 0\n" * 9,
         "bowtie.dat": "bowtie\n" + "".join(f"{math.cos(t):.6f} {math.sin(2 * t) / 2:.6f}\n"
                                            for t in [2 * math.pi * k / 16 for k in range(17)]),
-        "dat_nonnumeric.toml": _dat_case("nonnumeric.dat"),
-        "dat_fewpoints.toml": _dat_case("fewpoints.dat"),
-        "dat_empty.toml": _dat_case("empty.dat"),
-        "dat_threecol.toml": _dat_case("threecol.dat"),
-        "dat_bowtie.toml": _dat_case("bowtie.dat"),
+        **{f"dat_{k}.toml": _dat_case(f"{k}.dat")
+           for k in ("nonnumeric", "fewpoints", "empty", "threecol", "bowtie")},
         "dat_missing.toml": _dat_case("no_such_airfoil.dat"),
         "dat_isdir.toml": _dat_case("dir.dat"),
         # navigation case files
@@ -332,13 +329,8 @@ def _tree(d: Path) -> dict:
     """Every path below ``d`` with its type, size and content digest."""
     import hashlib
 
-    out = {}
-    for p in sorted(d.rglob("*")):
-        if p.is_dir():
-            out[str(p)] = "dir"
-        else:
-            out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
-    return out
+    return {str(p): "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(d.rglob("*"))}
 
 
 def invoke(*argv) -> tuple[int, str, str]:
@@ -380,6 +372,23 @@ def test_read_only_output_directory(ws, tmp_path):
         ro.chmod(0o755)
 
 
+def test_a_silent_scheduler_is_one_line_within_seconds(tmp_path, monkeypatch):
+    """It listens, never answers (as if firewalled): exit 2 in seconds (was a 30 s traceback)."""
+    import socket
+    import time
+
+    pytest.importorskip("dask.distributed")
+    monkeypatch.setattr("biofoil.studies.batch.CONNECT_TIMEOUT_S", 1.0)
+    with socket.create_server(("127.0.0.1", 0)) as srv:  # listens, never accepts
+        for cmd in (["sweep", "--random", "2"], ["errormap", "--radii", "8", "--speeds", "2"]):
+            t0 = time.monotonic()
+            code, _, err = invoke(*cmd, "-o", tmp_path / cmd[0], "--scheduler",
+                                  f"tcp://127.0.0.1:{srv.getsockname()[1]}")
+            assert code == 2 and err.startswith("error: --scheduler: no Dask scheduler"), err
+            assert err.count("\n") == 1 and time.monotonic() - t0 < 6, err
+            assert not (tmp_path / cmd[0]).exists()
+
+
 def test_battery_covers_every_command():
     """Each command that takes user input appears in the battery, with each kind of input it
     takes."""
@@ -393,8 +402,7 @@ def test_battery_covers_every_command():
 
 
 def test_navigate_divergence_exit_3_keeps_partial(tmp_path):
-    """A diverging navigation (the paper's explicit coupling blows up within a few steps)
-    exits 3 naming the step, the time and the cause, and keeps the partial trajectory."""
+    """A diverging navigation (explicit coupling) exits 3 naming the step, time and cause."""
     import xarray as xr
 
     case = tmp_path / "nav.toml"

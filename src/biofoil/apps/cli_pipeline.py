@@ -72,11 +72,12 @@ def sweep(out: Out,
                              "processes"))
     kept = (f"finished cases are kept in {output}; free some space and re-run the same "
             "command to resume")
-    try:
-        batch.check_scheduler(scheduler)  # before the lock creates the directory
+    client = None
+    try:  # the scheduler answers (within seconds) before the lock creates the directory
+        client = batch.connect(scheduler)
         with directory_lock(output, "biofoil sweep"):
             batch.remove_stale(output)
-            res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, scheduler,
+            res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, client,
                                                        cb, sw.provenance(o)),
                                "sweep simulations", every_case=True)
             if res["rows"]:
@@ -91,8 +92,11 @@ def sweep(out: Out,
     except KeyboardInterrupt as exc:  # the table of the finished cases is written
         interrupted(exc, f"finished cases are kept in {output} (cases.csv holds them); re-run "
                          "the same command to resume")
-    except (ValueError, ImportError) as exc:  # bad scheduler address, Dask not installed
+    except (ValueError, ImportError) as exc:  # bad or silent scheduler, Dask not installed
         fail(exc)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
     if out.verbose:
         for cid, error in sw.failures(output, cases):
             out.detail(f"failed {cid}: {error}")
@@ -313,12 +317,13 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
                            str(forward_model) if forward_model else None)
     if n_reused:
         out.info(f"reusing {n_reused} of {len(runs)} finished runs in {output}")
-    try:
-        batch.check_scheduler(scheduler)  # before the lock creates the directory
+    client = None
+    try:  # the scheduler answers (within seconds) before the lock creates the directory
+        client = batch.connect(scheduler)
         with directory_lock(output, "biofoil errormap"):
             batch.remove_stale(output)
             rows = out.progress(lambda cb: em.run_errormap(
-                runs, output, workers, scheduler, str(model) if model else None, cb,
+                runs, output, workers, client, str(model) if model else None, cb,
                 str(forward_model) if forward_model else None), "errormap runs",
                 every_case=True)
             errormap_plots([r for r in rows if "case" not in r], output)
@@ -330,6 +335,11 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
     except OSError as exc:  # a full disk: one line, what finished is kept
         write_failed(exc, f"finished runs are kept in {output}; free some space and re-run "
                           "the same command to resume")
+    except ValueError as exc:  # a scheduler that does not answer
+        fail(exc)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
     for r in rows:
         where = (r["case"] if "case" in r else f"R/c={r['radius_c']:g} V/c={r['speed_c']:g}")
         out.info(f"{r['controller']} {where}: rms {r['rms_error_c']:.4f} c, max "

@@ -179,6 +179,56 @@ def _distributed():
     return dd
 
 
+CONNECT_TIMEOUT_S = 5.0
+"""How long :func:`connect` waits for a Dask scheduler to answer [s]."""
+
+
+def connect(scheduler, timeout_s: float | None = None):
+    """The Dask client of ``scheduler``: an address is connected to now, within ``timeout_s``
+    (default :data:`CONNECT_TIMEOUT_S`), and the caller closes the client; a Client is
+    returned as it is, None as None. An address that does not answer as a Dask scheduler
+    (unreachable, refused, silent, another service) is a one-line
+    :class:`SchedulerUnreachable` after at most about ``timeout_s``: the attempt runs in a
+    daemon thread given up at the deadline (distributed's own timeout does not cover a peer
+    that accepts the connection and then stays silent), so a command can refuse it before
+    writing anything."""
+    check_scheduler(scheduler)
+    if not isinstance(scheduler, str):
+        return scheduler
+    import logging
+    import threading
+
+    dd = _distributed()
+    t = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
+    box: dict = {}
+
+    def attempt():
+        try:
+            box["client"] = dd.Client(scheduler.strip(), timeout=t)
+        except BaseException as exc:  # timeout, refused, a service that is not Dask's
+            box["error"] = exc
+
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # its own error lines would repeat the one below
+    try:
+        th = threading.Thread(target=attempt, name="biofoil-dask-connect", daemon=True)
+        th.start()
+        th.join(t + 1.0)
+    finally:
+        log.setLevel(level)
+    if "client" in box:
+        return box["client"]
+    exc = box.get("error")
+    why = " ".join(str(exc).split())[:160] or exc.__class__.__name__ if exc else "no answer"
+    raise SchedulerUnreachable(f"--scheduler: no Dask scheduler answered at {scheduler} "
+                               f"within {t:g} s ({why})")
+
+
+class SchedulerUnreachable(ValueError):
+    """No Dask scheduler answered at the address (:func:`connect`)."""
+
+
 def process_pool(workers: int):
     """A local pool of ``workers`` spawned processes set up by :func:`init_worker`, to run
     several batches on (``run_batch(..., pool=...)``); use it as a context manager."""
@@ -296,7 +346,7 @@ def _run_pool(ex, calls, progress, n0, n) -> list:
 
 def _run_dask(calls, scheduler, progress, n0, n) -> list:
     dd = _distributed()
-    client = dd.Client(scheduler) if isinstance(scheduler, str) else scheduler
+    client = connect(scheduler)
     futs = []
     try:
         futs = [client.submit(_call, *c, "dask", pure=False) for c in calls]
