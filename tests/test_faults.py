@@ -12,6 +12,10 @@ import errno
 import io
 import os
 import pickle
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -83,6 +87,13 @@ def full_disk(monkeypatch):
     return install
 
 
+@pytest.fixture
+def case(tmp_path) -> Path:
+    """A 3-step prescribed case file."""
+    (tmp_path / "c.toml").write_text(CASE)
+    return tmp_path / "c.toml"
+
+
 def _one_error_line(err: str) -> str:
     assert "Traceback" not in err, err
     lines = err.strip().splitlines()
@@ -96,9 +107,7 @@ def _leftovers(d: Path) -> list[str]:
 
 # 1. Full disk
 @pytest.mark.parametrize("code", [errno.ENOSPC, errno.EIO])
-def test_run_into_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, full_disk, code):
-    case = tmp_path / "c.toml"
-    case.write_text(CASE)
+def test_run_into_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, case, full_disk, code):
     out = tmp_path / "out"
     out.mkdir()
     full_disk(out, code=code)
@@ -109,9 +118,7 @@ def test_run_into_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, full_disk
     assert not (out / "o.nc").exists() and _leftovers(out) == []
 
 
-def test_run_into_a_full_disk_keeps_the_previous_output(tmp_path, full_disk):
-    case = tmp_path / "c.toml"
-    case.write_text(CASE)
+def test_run_into_a_full_disk_keeps_the_previous_output(tmp_path, case, full_disk):
     nc = tmp_path / "o.nc"
     nc.write_bytes(b"previous output")
     full_disk(tmp_path, names=["o.nc"])
@@ -120,9 +127,7 @@ def test_run_into_a_full_disk_keeps_the_previous_output(tmp_path, full_disk):
     assert nc.read_bytes() == b"previous output" and _leftovers(tmp_path) == []
 
 
-def test_plot_into_a_full_disk_leaves_no_partial_figure(tmp_path, full_disk):
-    case = tmp_path / "c.toml"
-    case.write_text(CASE)
+def test_plot_into_a_full_disk_leaves_no_partial_figure(tmp_path, case, full_disk):
     nc = tmp_path / "o.nc"
     assert invoke("run", case, "-o", nc)[0] == 0
     full_disk(tmp_path, names=["o.png"])
@@ -154,18 +159,40 @@ def test_a_write_error_crosses_process_boundaries():
 
 
 SWEEP = ("sweep", "--random", "1", "--seed", "3", "--workers", "0", "--dt", "0.01")
+EMAP = ("errormap", "--radii", "8", "--speeds", "2.2", "--length-c", "2", "--workers", "0")
 
 
-def test_sweep_into_a_full_disk_keeps_finished_cases(tmp_path, full_disk):
-    """The figure the disk refuses: exit 3 in one line naming it; the case file and the table
-    written before it are kept, and no 0-byte figure sits under its final name."""
-    out = tmp_path / "sw"
-    full_disk(out, names=["fig9_domain.png"])
-    rc, _, err = invoke(*SWEEP, "-o", out)
+@pytest.mark.parametrize("argv,fig,table", [(SWEEP, "fig9_domain.png", "cases"),
+                                            (EMAP, "errormap.png", "errormap")])
+def test_a_study_into_a_full_disk_keeps_finished_jobs(tmp_path, full_disk, monkeypatch, argv,
+                                                      fig, table):
+    """The figure the disk refuses: exit 3 in one line naming it; the job file and table kept,
+    no 0-byte figure under its final name; the re-run reuses the job (none recomputed)."""
+    out = tmp_path / "out"
+    full_disk(out, names=[fig])
+    rc, _, err = invoke(*argv, "-o", out)
     line = _one_error_line(err)
-    assert rc == 3 and "fig9_domain.png: cannot write" in line and "kept" in line, err
-    assert not (out / "fig9_domain.png").exists() and _leftovers(out) == []
-    assert (out / "cases.csv").is_file() and len(list((out / "cases").glob("*.json"))) == 1
+    assert rc == 3 and f"{fig}: cannot write" in line and "kept" in line, err
+    assert not (out / fig).exists() and _leftovers(out) == []
+    assert (out / f"{table}.csv").is_file() and len(list(out.glob("*/*.json"))) == 1
+    monkeypatch.undo()  # space again
+    rc, stdout, err = invoke(*argv, "-o", out)
+    assert rc == 0 and ('"reused": 1' in stdout or "reusing 1 of 1" in stdout), stdout
+    assert (out / fig).is_file()
+
+
+def _enospc(*_):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_a_lock_the_disk_refuses_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
+    """Too full for the directory's lock: exit 2 naming it (was 3, 'an output'), no folder."""
+    monkeypatch.setattr(os, "ftruncate", _enospc)  # only the lock truncates a file
+    for argv in (SWEEP, EMAP):
+        rc, _, err = invoke(*argv, "-o", tmp_path / argv[0])
+        line = _one_error_line(err)
+        assert rc == 2 and ".biofoil.lock: cannot write: No space" in line, err
+        assert "nothing was run" in line and not (tmp_path / argv[0]).exists()
 
 
 def test_sweep_whose_case_file_is_refused_stops_in_one_line(tmp_path, full_disk):
@@ -193,9 +220,7 @@ def _refused(tmp_path, *argv, needles=()):
     return line
 
 
-def test_max_steps_is_configurable(tmp_path):
-    case = tmp_path / "c.toml"
-    case.write_text(CASE)  # 3 steps
+def test_max_steps_is_configurable(tmp_path, case):
     _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc", "--max-steps", "2",
              needles=("3 steps is more than the limit of 2",))
     _refused(tmp_path, "run", case, "-o", tmp_path / "o.nc", "--max-steps", "0",
@@ -206,8 +231,6 @@ def test_max_steps_is_configurable(tmp_path):
 
 
 def test_huge_panel_counts_are_refused_before_any_allocation(tmp_path):
-    import time
-
     case = tmp_path / "c.toml"
     case.write_text("[body]\nn_panels = 4000\n[solver]\ndt = 0.05\nt_end = 0.1\n")
     t0 = time.perf_counter()
@@ -223,8 +246,6 @@ def test_huge_panel_counts_are_refused_before_any_allocation(tmp_path):
 
 
 def test_a_huge_dat_file_is_refused_quickly(tmp_path):
-    import time
-
     import numpy as np
 
     s = np.linspace(0, 2 * np.pi, 30001)
@@ -252,11 +273,9 @@ def test_the_navigation_library_honours_max_steps(tmp_path):
         navigate(nc.case, nc.path, nc.controller, 0.25, 1.0, 2.0)
 
 
-def test_a_long_run_is_announced(tmp_path, monkeypatch):
+def test_a_long_run_is_announced(tmp_path, case, monkeypatch):
     from biofoil.apps import cli_output
 
-    case = tmp_path / "c.toml"
-    case.write_text(CASE)
     monkeypatch.setattr(cli_output, "LONG_RUN_S", 0.0)
     rc, out, err = invoke("run", case, "-o", tmp_path / "o.nc", "--json")
     assert rc == 0 and err.startswith("warning: ") and "estimated" in err
@@ -274,16 +293,11 @@ def test_the_estimate_matches_the_benchmarks():
     assert estimate_seconds(10**6, 40, False, False) > 86400 * 30
 
 
-
-
 # 3. Progress without a terminal
-def test_progress_lines_without_a_terminal(tmp_path, monkeypatch):
-    """stderr is no terminal here: progress comes as lines (at most every
-    $BIOFOIL_PROGRESS_S seconds, here every step), --json stdout stays one JSON object."""
+def test_progress_lines_without_a_terminal(tmp_path, case, monkeypatch):
+    """No terminal: lines every $BIOFOIL_PROGRESS_S s (here every step), --json stays pure."""
     import json
 
-    case = tmp_path / "c.toml"
-    case.write_text(CASE)
     monkeypatch.setenv("BIOFOIL_PROGRESS_S", "0")
     rc, out, err = invoke("run", case, "-o", tmp_path / "o.nc", "--json")
     assert rc == 0 and json.loads(out)["steps_recorded"] == 3
@@ -325,10 +339,6 @@ with directory_lock(sys.argv[1], "test holder"):
 
 
 def test_a_second_sweep_into_a_busy_directory_is_refused(tmp_path):
-    import signal
-    import subprocess
-    import sys
-
     out = tmp_path / "sw"
     holder = subprocess.Popen([sys.executable, "-c", HOLD, str(out)], stdout=subprocess.PIPE,
                               text=True)
@@ -362,11 +372,7 @@ def test_the_lock_is_one_per_directory(tmp_path):
 
 
 def test_only_provably_stale_temporaries_are_removed(tmp_path):
-    """A temporary names its writer's process: a dead writer's is removed at the next run's
-    start, a live one's (another run writing there) is left alone."""
-    import subprocess
-    import sys
-
+    """A dead writer's temporary is removed at the next run's start, a live one's kept."""
     from biofoil.io import atomic_path
     from biofoil.studies import batch
 
@@ -428,12 +434,7 @@ def test_every_sweep_case_is_validated_not_only_the_first(tmp_path):
 
 
 def test_a_dead_unreaped_writer_counts_as_gone(tmp_path):
-    """A killed run's workers can linger as zombies (nobody has reaped them yet): their
-    temporaries are stale all the same."""
-    import subprocess
-    import sys
-    import time
-
+    """A killed run's unreaped (zombie) workers' temporaries are stale all the same."""
     from biofoil.studies import batch
 
     p = subprocess.Popen([sys.executable, "-c", "pass"])

@@ -221,14 +221,37 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
     a time writes into an output directory. A second one raises a ConfigError naming the
     holder's process id. The lock is an ``flock`` on ``folder/.biofoil.lock``: the kernel
     drops it when its holder dies (even by SIGKILL), so a killed run never leaves it
-    stale; the file is removed on release."""
+    stale; the file is removed on release. A lock the disk refuses (full) is a
+    :class:`WriteError` naming it, and a folder made for it is removed again."""
+    import shutil
+
+    folder = Path(folder)
+    lock = folder / LOCK_NAME
+    created = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd = _lock_fd(lock, command)
+    except OSError as exc:  # a full disk refused the lock: nothing of this run stays
+        if created:
+            shutil.rmtree(folder, ignore_errors=True)
+        raise write_error(exc, lock) if is_write_error(exc) else exc from None
+    try:
+        yield lock
+    finally:
+        try:
+            os.unlink(lock)
+        except FileNotFoundError:
+            pass
+        os.close(fd)  # releases the flock
+
+
+def _lock_fd(lock: Path, command: str) -> int:
+    """An open descriptor holding the flock on ``lock``, with this process's id written in
+    it (:func:`directory_lock`)."""
     import fcntl
 
     from .config import ConfigError
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    lock = folder / LOCK_NAME
     while True:
         fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
         try:
@@ -236,7 +259,7 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
         except BlockingIOError:
             holder = os.read(fd, 200).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise ConfigError(f"{folder}: in use by another run (process {holder}, lock "
+            raise ConfigError(f"{lock.parent}: in use by another run (process {holder}, lock "
                               f"{lock}); wait for it to finish or choose another output "
                               "directory") from None
         try:  # the file may have been removed by its last holder between open and flock
@@ -249,13 +272,11 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
     try:
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()} ({command})\n".encode())
-        yield lock
-    finally:
-        try:
-            os.unlink(lock)
-        except FileNotFoundError:
-            pass
-        os.close(fd)  # releases the flock
+    except OSError:
+        os.unlink(lock)
+        os.close(fd)
+        raise
+    return fd
 
 
 def tmp_owner(name: str) -> int | None:

@@ -242,14 +242,16 @@ def command(fn):
     return wrapper
 
 
-def write_failed(exc: OSError, kept: str) -> typing.NoReturn:
+def write_failed(exc: OSError, kept: str | None) -> typing.NoReturn:
     """The one line of a write the disk refused in a command that kept finished work
-    (``kept`` says where), exit 3; any other OSError is raised again."""
+    (``kept`` says where), exit 3; exit 2 when it refused before any work (``kept`` None:
+    the output directory's lock); any other OSError is raised again."""
     from ..io import is_write_error, write_error
 
     if not is_write_error(exc):
         raise exc
-    fail(f"{write_error(exc, exc.filename or 'an output')}; {kept}", 3)
+    fail(f"{write_error(exc, exc.filename or 'an output')}; "
+         f"{kept or 'nothing was run or written'}", 3 if kept else 2)
 
 
 def write(path: Path, text: str) -> Path:

@@ -72,10 +72,11 @@ def sweep(out: Out,
                              "processes"))
     kept = (f"finished cases are kept in {output}; free some space and re-run the same "
             "command to resume")
-    client = None
+    client, locked = None, False
     try:  # the scheduler answers (within seconds) before the lock creates the directory
         client = batch.connect(scheduler)
         with directory_lock(output, "biofoil sweep"):
+            locked = True
             batch.remove_stale(output)
             res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, client,
                                                        cb, sw.provenance(o)),
@@ -85,7 +86,7 @@ def sweep(out: Out,
 
                 sweep_plot(output)
     except OSError as exc:  # a full disk: one line, what finished is kept
-        write_failed(exc, kept)
+        write_failed(exc, kept if locked else None)
     except BrokenProcessPool:
         fail(f"a sweep worker died; finished cases are kept in {output}; re-run the same "
              "command to resume", 3)
@@ -317,10 +318,11 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
                            str(forward_model) if forward_model else None)
     if n_reused:
         out.info(f"reusing {n_reused} of {len(runs)} finished runs in {output}")
-    client = None
+    client, locked = None, False
     try:  # the scheduler answers (within seconds) before the lock creates the directory
         client = batch.connect(scheduler)
         with directory_lock(output, "biofoil errormap"):
+            locked = True
             batch.remove_stale(output)
             rows = out.progress(lambda cb: em.run_errormap(
                 runs, output, workers, client, str(model) if model else None, cb,
@@ -334,7 +336,7 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
                          "re-run the same command to resume")
     except OSError as exc:  # a full disk: one line, what finished is kept
         write_failed(exc, f"finished runs are kept in {output}; free some space and re-run "
-                          "the same command to resume")
+                          "the same command to resume" if locked else None)
     except ValueError as exc:  # a scheduler that does not answer
         fail(exc)
     finally:
