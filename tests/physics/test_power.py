@@ -9,7 +9,8 @@ from biofoil.studies.validation.swim import heave_power, swim
 
 
 def test_heave_power_and_efficiency_against_garrick():
-    """k = 1.5, h0 = 0.1 c, 40 panels, 3 periods: input power +1.2 % and efficiency -5.3 % of Garrick's
+    """k = 1.5, h0 = 0.1 c, 40 panels, 3 periods: input power +1.2 % and efficiency -5.3 % of
+    Garrick's
     (measured; within 10 %)."""
     r = heave_power(40, ncyc=3)
     C = theodorsen(1.5)

@@ -170,16 +170,6 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float,
     return rho * p
 
 
-def vortex_moments(wake: Wake) -> np.ndarray:
-    """(sum Gamma y, -sum Gamma x) of the free vortices: their impulse per unit density (what
-    a vortex moved out of the body changes without a force; ``sim.model`` keeps such changes
-    out of its impulse loads)."""
-    if not wake.m:
-        return np.zeros(2)
-    g, x = wake.gamma, wake.pos
-    return np.array([float(g @ x[:, 1]), -float(g @ x[:, 0])])
-
-
 @njit(cache=True, error_model="numpy")
 def _impulse_kernel(normal, phi, length, pos, gamma, wmx, wmy, wg, tex, tey, gb):
     """fluid_impulse / rho in one pass (the same sums)."""

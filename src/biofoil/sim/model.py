@@ -31,7 +31,6 @@ from ..flow.wake import (
     fluid_impulse,
     keep_out_of_body,
     shed_and_convect,
-    vortex_moments,
 )
 
 
@@ -68,8 +67,6 @@ class FlowState:
                  Basu-Hancock iteration's starting guess
     imp_hist     the last (up to 3) fluid impulses (P_x, P_y) [per unit span] (loads =
                  "impulse")
-    imp_offset   the free vortices' impulse per unit density changed by amalgamation and by
-                 vortices moved out of the body (no force did it)
     n_adv        steps advanced (the amalgamation's parity)
     vortices_moved, vortices_merged   counters (wake.keep_out_of_body, wake.amalgamate)
     """
@@ -79,7 +76,6 @@ class FlowState:
     phi_hist: list = field(default_factory=list)
     guess_body: tuple[float, float] | None = None
     imp_hist: list = field(default_factory=list)
-    imp_offset: np.ndarray = field(default_factory=lambda: np.zeros(2))
     n_adv: int = 0
     vortices_moved: int = 0
     vortices_merged: int = 0
@@ -103,7 +99,9 @@ class UnsteadyFlow:
                the unsteady Kutta condition as Eq. 5's equal pressures on the two trailing-edge
                panels, with Eq. 5's own backward difference of the potential's jump (no
                pressure jump left at the TE; flow.panel's module docstring says what differs)
-    loads      "pressure" (default): force and moment by integrating the Eq. 5 pressures;
+    loads      "pressure" (this class's default, the paper's; case files default to
+               "impulse", config.Solver.loads): force and moment by integrating the Eq. 5
+               pressures;
                "impulse": the force F = -dP/dt of the fluid's impulse (wake.fluid_impulse,
                wake included) by Eq. 5's backward difference, the moment the pressures'
                (Cp is still Eq. 5's)
@@ -197,11 +195,8 @@ class UnsteadyFlow:
     def keep_wake_outside(self, body: BodyInstant) -> None:
         """On return no free vortex lies inside the placed body (wake.keep_out_of_body)."""
         st = self.state
-        before = vortex_moments(st.wake) if self.load_model == "impulse" else None
         st.wake, moved = keep_out_of_body(st.wake, body.panels, self.core)
         st.vortices_moved += moved
-        if moved and before is not None:
-            st.imp_offset += vortex_moments(st.wake) - before
 
     def solve_unknowns(self, body: BodyInstant, pose: Pose) -> Instant:
         """On return: the N + 3 unknowns satisfy no penetration (Eq. 1), Kelvin, the unsteady
@@ -255,10 +250,11 @@ class UnsteadyFlow:
     def _impulse_force(self, pan, sol) -> tuple[float, float]:
         """Force per unit span from the rate of change of the fluid's impulse (Lamb art. 119;
         Saffman 3.2; wake.fluid_impulse, wake included): F = -dP/dt by loads.dphi_dt's
-        backward difference, without the changes no force made (amalgamation, vortices moved
-        out of the body). The moment stays the pressures' (docs/method.md says why)."""
+        backward difference. Far-wake amalgamation keeps the vortices' impulse exactly (it
+        merges at the circulation-weighted centroid); a vortex moved out of the body is
+        treated as the flow moving it. The moment stays the pressures' (docs/method.md)."""
         st = self.state
-        P = fluid_impulse(pan, sol, st.wake, self.rho, self.backend) - self.rho * st.imp_offset
+        P = fluid_impulse(pan, sol, st.wake, self.rho, self.backend)
         st.imp_hist = (st.imp_hist + [P])[-3:]
         d = dphi_dt(st.imp_hist, self.dt)
         return -float(d[0]), -float(d[1])
@@ -274,11 +270,8 @@ class UnsteadyFlow:
         st.n_adv += 1
         if self.amalgamation is not None:
             d_far, frac = self.amalgamation
-            before = vortex_moments(st.wake) if self.load_model == "impulse" else None
             st.wake, n = amalgamate(st.wake, np.array([res.pose.x, res.pose.y]), d_far,
                                     frac, st.n_adv, self.backend)
-            if n and before is not None:
-                st.imp_offset += vortex_moments(st.wake) - before
             st.vortices_merged += n
         st.gamma_bound = res.sol.gamma_bound
         if self.lifting:

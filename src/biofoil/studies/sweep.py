@@ -182,11 +182,9 @@ def simulate(spec: SweepSpec, case: CaseSpec) -> dict:
     a = rec.arrays()
     states = {}
     for name, t in zip(("prev", "cur", "next", "end"), times, strict=True):
-        # the last instant at or before t: its state is the left limit, before the command
-        # given at t acts (a linear ramp's rate step is a delta in the loads there), whether
-        # t falls on a step or between two (docs/sweep.md)
-        i = int(np.searchsorted(a["time"], t + 1e-9 * spec.dt, side="right")) - 1
-        if i < 0 or t - a["time"][i] >= spec.dt:
+        # the nearest instant: its state is before the command given at t acts (docs/sweep.md)
+        i = int(np.argmin(np.abs(a["time"] - t)))
+        if abs(a["time"][i] - t) > 0.5 * spec.dt:
             raise RuntimeError(f"{case.case_id}: no record at t = {t}")
         states[name] = {k: float(a[k][i]) for k in ("time", "x", "y", "theta", "u", "v",
                                                     "omega", "theta_te")}

@@ -133,7 +133,9 @@ def freeswim(quick: bool = False) -> CaseResult:
                                                        "speed_loss_pct_per_s": loss[n]})
         res.check(f"{loads} loads: straight glide's speed loss at N = {ns[0]} [%/s]",
                   loss[ns[0]], 0.0, loss[ns[0]], 0.2,
-                  "d'Alembert: none; goal at most 0.2 %/s", gating=default)
+                  "d'Alembert: none; goal at most 0.2 %/s" + (
+                      " (zero by construction with impulse loads: a steady glide's impulse "
+                      "is M_a U, constant)" if default else ""), gating=False)
     lim = limits["impulse"], limits["pressure"]
     dev = (lim[0] - lim[1]) / abs(lim[1])
     res.check("rigid start: extrapolated heading, impulse vs pressure loads (relative)",
@@ -148,7 +150,14 @@ def freeswim(quick: bool = False) -> CaseResult:
         res.check("example schedule: final position, 40 panels / dt vs 80 / dt/2 (of the "
                   "displacement)", dpos / disp, 0.0, dpos / disp, 0.01, "goal: 1 %")
         res.check("example schedule: final heading, 40 panels / dt vs 80 / dt/2 [deg]", dth,
-                  0.0, dth, 0.2, "goal: 0.2 deg")
+                  0.0, dth, 0.2, "goal: 0.2 deg (the N and dt errors partly cancel: see the "
+                  "separate shifts)")
+        e2 = free_run(EXAMPLE, 40, DT / 2, 1.75)
+        e3 = free_run(EXAMPLE, 80, DT, 1.75)
+        for what, b in (("dt -> dt/2 at 40 panels", e2), ("40 -> 80 panels at dt", e3)):
+            d = float(np.degrees(b["theta"][-1] - e0["theta"][-1]))
+            res.check(f"example schedule: final heading shift, {what} [deg]", d, 0.0, d, 0.2,
+                      "reported: one refinement at a time", gating=False)
     # vortex core
     cores = (0.005, 0.01, 0.02, 0.04)
     hc = {c: float(np.degrees(free_run(RIGID, ns[0], DT, 0.5, c)["theta"][-1])) for c in cores}
