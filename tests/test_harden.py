@@ -325,6 +325,18 @@ def test_navigation_from_a_start_it_cannot_fly_is_refused(tmp_path, initial, nee
     assert not (tmp_path / "out").exists()
 
 
+def test_navigate_and_demo_lock_their_output_directory(tmp_path):
+    """A second run into a directory in use exits 2 naming the holder, writing nothing."""
+    from biofoil.io import directory_lock
+
+    for cmd in (["navigate", ROOT / "examples" / "case2_square.toml"], ["demo", "--quick"]):
+        out = tmp_path / cmd[0]
+        with directory_lock(out, "test holder"):
+            p = biofoil(*cmd, "-o", out, cwd=tmp_path)
+            assert p.returncode == 2 and f"process {os.getpid()} (test holder)" in p.stderr
+            assert [f.name for f in out.iterdir()] == [".biofoil.lock"], p.stderr
+
+
 def test_run_refuses_a_navigation_case_and_names_navigate(tmp_path):
     p = biofoil("run", ROOT / "examples" / "case2_square.toml", "-o", tmp_path / "o.nc")
     assert p.returncode == 2

@@ -7,7 +7,7 @@ import json
 import os
 import subprocess
 import tempfile
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import numpy as np
@@ -221,8 +221,9 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
     a time writes into an output directory. A second one raises a ConfigError naming the
     holder's process id. The lock is an ``flock`` on ``folder/.biofoil.lock``: the kernel
     drops it when its holder dies (even by SIGKILL), so a killed run never leaves it
-    stale; the file is removed on release. A lock the disk refuses (full) is a
-    :class:`WriteError` naming it, and a folder made for it is removed again."""
+    stale; the file is removed on release, and a folder made for the lock is removed
+    again if it is left empty. A lock the disk refuses (full) is a :class:`WriteError`
+    naming it."""
     import shutil
 
     folder = Path(folder)
@@ -243,6 +244,9 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
         except FileNotFoundError:
             pass
         os.close(fd)  # releases the flock
+        if created:  # a folder made for the lock and left empty (the run wrote nothing)
+            with suppress(OSError):
+                folder.rmdir()
 
 
 def _lock_fd(lock: Path, command: str) -> int:

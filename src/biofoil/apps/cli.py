@@ -236,6 +236,8 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
     """The main job: validation summary, square navigation, figures, GIF, index.html."""
     import sys
 
+    from ..io import directory_lock
+    from ..studies.batch import remove_stale
     from .demo import run_demo
 
     check_writable(output, directory=True)
@@ -251,16 +253,18 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
         else:
             typer.echo(f"  demo: {msg} ({key} %)", err=True)
 
-    if out.verbose or out.quiet or not sys.stderr.isatty():
-        res = run_demo(output, prog, quick)
-    else:
-        from rich.progress import BarColumn, Progress, TimeElapsedColumn
+    with directory_lock(output, "biofoil demo"):  # one run at a time writes there
+        remove_stale(output)
+        if out.verbose or out.quiet or not sys.stderr.isatty():
+            res = run_demo(output, prog, quick)
+        else:
+            from rich.progress import BarColumn, Progress, TimeElapsedColumn
 
-        with Progress("[progress.description]{task.description}", BarColumn(),
-                      TimeElapsedColumn()) as p:
-            task = p.add_task("demo", total=1.0)
-            res = run_demo(output, lambda m, f: p.update(task, completed=f, description=m),
-                           quick)
+            with Progress("[progress.description]{task.description}", BarColumn(),
+                          TimeElapsedColumn()) as p:
+                task = p.add_task("demo", total=1.0)
+                res = run_demo(output, lambda m, f: p.update(task, completed=f,
+                                                             description=m), quick)
     nav = res["navigation"]
     out.wrote(output)
     out.info(f"validation passed: {res['validation_passed']}; navigation rms error "

@@ -129,9 +129,10 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     import warnings
 
     from ..control.navigation import prepare_case
-    from ..io import record_dataset, write_atomic_netcdf
+    from ..io import directory_lock, record_dataset, write_atomic_netcdf
     from ..options import check_cost, limit
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted
+    from ..studies import batch
     from .plotting import navigation_plots
 
     limit(max_steps, "--max-steps")
@@ -148,28 +149,29 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
                f"training data sha256 {str(meta.get('training_data_sha256', '?'))[:12]})")
     out.config(case.model_dump(mode="json"))
     traj = output / "trajectory.nc"
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            res = out.progress(nc.run, f"navigate {case_file.name} (path fraction)")
-        except (SimulationDiverged, SimulationInterrupted) as exc:  # keep what was computed
-            stopped = isinstance(exc, SimulationInterrupted)
-            write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
-                                               "interrupted" if stopped else "diverged",
-                                               str(exc)), traj)
-            if stopped:
-                interrupted(exc, f"partial trajectory written to {traj}")
-            fail(f"{exc} (partial trajectory written to {traj})", 3)
-    for w in caught:
-        out.warn(w.message)
-    for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
-        out.detail(f"t = {t:7.3f} s: command theta_TE -> {cmd:+7.2f} deg")
-    output.mkdir(parents=True, exist_ok=True)
-    summ = nc.summary(res)
-    write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json"), "completed",
-                                       ""), traj)
-    navigation_plots(res, case, output, title=case_file.stem)
-    write(output / "summary.json", json_text(summ, indent=1))
+    with directory_lock(output, "biofoil navigate"):  # one run at a time writes there
+        batch.remove_stale(output)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                res = out.progress(nc.run, f"navigate {case_file.name} (path fraction)")
+            except (SimulationDiverged, SimulationInterrupted) as exc:  # keep what it computed
+                stopped = isinstance(exc, SimulationInterrupted)
+                write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
+                                                   "interrupted" if stopped else "diverged",
+                                                   str(exc)), traj)
+                if stopped:
+                    interrupted(exc, f"partial trajectory written to {traj}")
+                fail(f"{exc} (partial trajectory written to {traj})", 3)
+        for w in caught:
+            out.warn(w.message)
+        for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
+            out.detail(f"t = {t:7.3f} s: command theta_TE -> {cmd:+7.2f} deg")
+        summ = nc.summary(res)
+        write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json"),
+                                           "completed", ""), traj)
+        navigation_plots(res, case, output, title=case_file.stem)
+        write(output / "summary.json", json_text(summ, indent=1))
     out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} controller calls")
     out.wrote(output)
     out.result(json_out, summ, f"navigation: rms error {summ['rms_error_c']:.4f} c, max "
