@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from biofoil.studies.batch import pid_alive
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -51,17 +53,17 @@ def test_io_strict_json():
     assert strict_loads(text) == {"a": None, "b": [1.0, None, 3], "c": [1.5, None], "d": True}
 
 
-BOOM = """from biofoil.sim.clock import SimulationDiverged
-
-
+BOOM = """import os, signal
+from biofoil.sim.clock import SimulationDiverged
 class Boom:
     name = "boom"
-
     def reset(self):
         pass
-
     def act(self, obs):
         raise SimulationDiverged(1, 0.0, "forced failure", None)
+class Kill(Boom):
+    def act(self, obs):
+        os.kill(os.getpid(), signal.SIGKILL)
 """
 
 
@@ -79,6 +81,18 @@ def test_errormap_with_failed_runs_exits_3_and_keeps_the_rest(tmp_path):
     assert {r["controller"]: r["status"] for r in rows} == {"paper-nn": "ok",
                                                             "boom_ctrl:Boom": "failed"}
     assert strict_loads((out / "comparison.json").read_text())
+
+
+def test_errormap_whose_worker_is_killed_is_one_line(tmp_path):
+    """A pool worker killed (SIGKILL, OOM): exit 3, one line, tables written (was exit 1)."""
+    (tmp_path / "boom_ctrl.py").write_text(BOOM)
+    env = {"PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    p = biofoil("errormap", "-o", tmp_path / "em", "--radii", "8,16", "--speeds", "2.2",
+                "--length-c", "2", "--controllers", "boom_ctrl:Kill", "--workers", "2",
+                env=env, cwd=tmp_path)
+    err = p.stderr.strip().splitlines()
+    assert p.returncode == 3 and len(err) == 1 and "a worker process died" in err[0], err
+    assert (tmp_path / "em" / "errormap.csv").is_file() and _children(os.getpid()) == []
 
 
 WORKER_PROBE = """
@@ -99,46 +113,35 @@ if __name__ == "__main__":
 """
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    st = Path(f"/proc/{pid}/stat")
-    return not (st.exists() and st.read_text().split(")")[-1].split()[0] == "Z")
-
-
 def _children(pid: int) -> list[int]:
     """The processes whose parent is ``pid`` (from /proc)."""
     out = []
     for st in Path("/proc").glob("[0-9]*/stat"):
         try:
-            fields = st.read_text().rsplit(")", 1)[1].split()
-        except OSError:
+            if int(st.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(st.parent.name))
+        except OSError:  # gone meanwhile
             continue
-        if int(fields[1]) == pid:
-            out.append(int(st.parent.name))
     return out
 
 
 @pytest.mark.skipif(sys.platform != "linux", reason="parent-death watch is Linux-tested")
 def test_pool_workers_exit_when_the_parent_is_killed(tmp_path):
-    """SIGKILL of the parent cannot be caught: the workers watch for it themselves
-    (batch.init_worker) and exit within a few seconds."""
+    """SIGKILL of the parent: the workers watch for it themselves (batch.init_worker)."""
     script = tmp_path / "probe.py"
     script.write_text(WORKER_PROBE)
     proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
     try:
         proc.stdout.readline()
         pids = [int(x) for x in proc.stdout.readline().split()[1:]]
-        assert pids and all(_alive(p) for p in pids)  # the pool spawns on demand: 1 or 2
+        assert pids and all(pid_alive(p) for p in pids)  # the pool spawns on demand: 1 or 2
         pids = sorted(set(pids) | set(_children(proc.pid)))  # and the resource tracker
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
         deadline = time.time() + 15
-        while time.time() < deadline and any(_alive(p) for p in pids):
+        while time.time() < deadline and any(pid_alive(p) for p in pids):
             time.sleep(0.2)
-        assert not [p for p in pids if _alive(p)], "pool workers outlived their parent"
+        assert not [p for p in pids if pid_alive(p)], "pool workers outlived their parent"
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -194,14 +197,12 @@ def test_interrupted_run_keeps_what_it_computed(tmp_path, sig, code, name):
     t0 = time.time()
     p.send_signal(sig)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == code, err
-    assert time.time() - t0 < 10
+    assert p.returncode == code and time.time() - t0 < 10, err
     last = err.strip().splitlines()[-1]
-    assert last.startswith(f"interrupted: interrupted ({name}) after step "), last
-    assert "Traceback" not in err
+    assert last.startswith(f"interrupted: interrupted ({name}) after step ") and \
+        "Traceback" not in err, last
     ds = xr.open_dataset(out, engine="h5netcdf")
-    assert ds.attrs["status"] == "interrupted"
-    assert 0 < ds.sizes["time"] < 20000
+    assert ds.attrs["status"] == "interrupted" and 0 < ds.sizes["time"] < 20000
 
 
 def test_second_ctrl_c_exits_at_once(tmp_path):

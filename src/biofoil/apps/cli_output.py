@@ -9,6 +9,7 @@ import json
 import sys
 import time
 import typing
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import typer
@@ -220,6 +221,9 @@ def command(fn):
         except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM where no command keeps a part
             interrupted(exc, f"{fn.__name__.replace('_', '-')} stopped before it finished; "
                              "its outputs are written only when complete")
+        except BrokenProcessPool:  # a pool worker killed (SIGKILL, the OOM killer)
+            fail("a worker process died (killed, or out of memory); finished jobs are kept "
+                 "where the command keeps them; re-run the same command to resume", 3)
         except OSError as exc:  # a full disk or a failing one: the path and the cause
             from ..io import is_write_error, write_error
 

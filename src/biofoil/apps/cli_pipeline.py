@@ -299,6 +299,8 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
                                                   help="Dask scheduler, tcp://HOST:PORT"),
              dt: float = typer.Option(PAPER.dt, "--dt", help="Time step [s]")):
     """The navigation error study (paper Fig. 11): arcs of several radii and speeds."""
+    from concurrent.futures.process import BrokenProcessPool
+
     from ..io import directory_lock
     from ..options import ErrormapOptions
     from ..studies import batch
@@ -336,6 +338,9 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
     except KeyboardInterrupt as exc:  # the tables of the finished runs are written
         interrupted(exc, f"finished runs are kept in {output} (errormap.csv holds them); "
                          "re-run the same command to resume")
+    except BrokenProcessPool:  # a worker killed (SIGKILL, the OOM killer): the same tables
+        fail(f"a worker process died; finished runs are kept in {output} (errormap.csv holds "
+             "them); re-run the same command to resume", 3)
     except OSError as exc:  # a full disk: one line, what finished is kept
         write_failed(exc, f"finished runs are kept in {output}; free some space and re-run "
                           "the same command to resume" if locked else None)

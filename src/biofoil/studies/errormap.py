@@ -235,9 +235,12 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
     finished = finished_test(runs, out_dir, model, forward_model)
     rdir = out_dir / "runs"
     jobs = [batch.Job((r, model, forward_model), rdir / f"{r.run_id}.json") for r in runs]
+    from concurrent.futures.process import BrokenProcessPool
+
     try:
         batch.run_batch(run_record, jobs, workers, scheduler, progress, finished=finished)
-    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the tables of what finished, then stop
+    except (KeyboardInterrupt, BrokenProcessPool):  # Ctrl-C, SIGTERM, a worker killed: the
+        # tables of what finished, then stop
         write_rows(runs, out_dir, current_test(runs, out_dir, model, forward_model))
         raise
     return write_rows(runs, out_dir, current_test(runs, out_dir, model, forward_model))
