@@ -9,9 +9,10 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from biofoil.studies.batch import pid_alive
+from biofoil.studies.batch import checksum, pid_alive
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,8 +32,7 @@ def strict_loads(text: str):
 
 
 def test_strict_json_for_a_diverged_run(tmp_path):
-    """A run that diverges at its first step has no recorded step: every mean is missing,
-    and --json says null for it, not NaN."""
+    """Diverged at its first step, no step recorded: --json says null for the means."""
     case = tmp_path / "c.toml"
     case.write_text('[body]\nshape = "naca0012"\nn_panels = 24\n[motion]\nkind = "impulsive"\n'
                     'speed = 1.0\nalpha_deg = 5.0\n[solver]\ndt = 0.05\nt_end = 1.0\n'
@@ -44,8 +44,6 @@ def test_strict_json_for_a_diverged_run(tmp_path):
 
 
 def test_io_strict_json():
-    import numpy as np
-
     from biofoil.io import json_text
 
     text = json_text({"a": float("nan"), "b": [1.0, np.float64("inf"), np.int64(3)],
@@ -265,8 +263,8 @@ def test_interrupted_navigate_keeps_the_partial_trajectory(tmp_path):
     time.sleep(6.0)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
-    assert err.strip().splitlines()[-1].startswith("interrupted: interrupted (Ctrl-C)"), err
+    assert p.returncode == 130 and err.strip().splitlines()[-1].startswith(
+        "interrupted: interrupted (Ctrl-C)"), err
     ds = xr.open_dataset(out / "trajectory.nc", engine="h5netcdf")
     assert ds.attrs["status"] == "interrupted" and ds.sizes["time"] > 0
 
@@ -288,8 +286,7 @@ def test_errormap_reuses_a_result_only_if_everything_that_made_it_is_the_same(tm
     r3, other = rms(["--length-c", "3"])       # another arc length: flown again
     assert "reusing" not in other and r3 != r2
     p = biofoil(*base[:4], "8,8.0000001", *base[5:], "--length-c", "2", cwd=tmp_path)
-    assert p.returncode == 0, p.stderr
-    assert len(strict_loads((out / "errormap.json").read_text())) == 2
+    assert p.returncode == 0 and len(strict_loads((out / "errormap.json").read_text())) == 2
     assert len(list((out / "runs").glob("*R8*.json"))) == 2
 
 
@@ -304,8 +301,6 @@ def test_sweep_reruns_a_case_made_by_anything_else(tmp_path):
     f = next((out / "cases").glob("*.json"))
     d = json.loads(f.read_text())
     d["record"]["key"]["biofoil_version"] = "0.0.1"     # made by another version
-    from biofoil.studies.batch import checksum
-
     d["sha256"] = checksum(d["record"])
     f.write_text(json.dumps(d))
     third = biofoil(*args, cwd=tmp_path)
@@ -320,9 +315,9 @@ def test_navigation_from_a_start_it_cannot_fly_is_refused(tmp_path, initial, nee
     case = tmp_path / "nav.toml"
     case.write_text(f"[waypoints]\npoints = [[0.0, 0.0], [-5.0, 0.0]]\n[initial]\n{initial}\n")
     p = biofoil("navigate", case, "-o", tmp_path / "out", cwd=tmp_path)
-    assert p.returncode == 2, p.stderr
     lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], lines
+    assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: ") and \
+        needle in lines[0], lines
     assert not (tmp_path / "out").exists()
 
 
@@ -340,9 +335,20 @@ def test_navigate_and_demo_lock_their_output_directory(tmp_path):
 
 def test_run_refuses_a_navigation_case_and_names_navigate(tmp_path):
     p = biofoil("run", ROOT / "examples" / "case2_square.toml", "-o", tmp_path / "o.nc")
-    assert p.returncode == 2
-    assert "biofoil navigate" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert p.returncode == 2 and "biofoil navigate" in p.stderr and p.stderr.count("\n") == 1
     assert not (tmp_path / "o.nc").exists()
+
+
+def test_a_swallowed_ctrl_c_still_stops_the_run():
+    """Raised where Python swallows it (a __del__): the clock takes it (a run went to exit 0)."""
+    from biofoil.apps.cli_output import _signal_handlers
+    from biofoil.config import Case
+    from biofoil.sim.simulation import SimulationInterrupted, run_case
+
+    with pytest.raises(KeyboardInterrupt):  # outside a step: raised at once, then swallowed
+        _signal_handlers()[signal.SIGINT](signal.SIGINT, None)
+    with pytest.raises(SimulationInterrupted, match="after step 1 "):
+        run_case(Case.model_validate({"body": {"n_panels": 24}, "solver": {"t_end": 0.2}}))
 
 
 def test_a_record_cut_mid_step_is_trimmed_to_whole_steps():
@@ -362,12 +368,9 @@ def test_an_interrupt_no_command_keeps_is_one_line_and_143(tmp_path):
     time.sleep(4.0)
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 143, err
-    lines = err.strip().splitlines()
-    last = lines[-1]
-    assert last.startswith("interrupted: ") and "SIGTERM" in last, lines
-    assert "validate stopped before it finished" in last, lines
-    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert p.returncode == 143 and "Traceback" not in err and "SIGTERM" in last, err
+    assert last.startswith("interrupted: ") and "validate stopped before it" in last, last
 
 
 def test_tables_never_hold_a_stale_run(tmp_path):
@@ -385,8 +388,6 @@ def test_tables_never_hold_a_stale_run(tmp_path):
 
 
 def test_a_start_on_a_closed_path_near_its_first_waypoint_flies():
-    import numpy as np
-
     from biofoil.control.navigation import Path2D, PathError, check_start
 
     square = Path2D([[0.0, 0.0], [-4.896, 0.0], [-4.896, 4.896], [0.0, 4.896], [0.0, 0.0]])
@@ -439,8 +440,6 @@ def test_a_flat_side_is_still_a_contour(tmp_path):
 
 
 def test_a_numeric_title_line_is_not_a_point(tmp_path):
-    import numpy as np
-
     from biofoil.body.geometry import dat_contour
 
     ref = dat_contour(_naca_dat(tmp_path / "a.dat", "NACA 0012"))

@@ -300,9 +300,14 @@ def _signal_handlers():
         if presses[0] > 1:
             os.write(2, b"interrupted twice: exiting now\n")
             os._exit(130)
+        GATE.pending = signal.SIGINT  # noted first: see on_term
         GATE.signal(signal.SIGINT)
 
     def on_term(signum, frame):
+        # noted before it is raised: where Python swallows the raise (a __del__ or a weakref
+        # callback running then: 'Exception ignored in ...'), the clock still takes it at
+        # the end of the next step (a Ctrl-C so swallowed let a run go on to exit 0)
+        GATE.pending = signal.SIGTERM
         GATE.signal(signal.SIGTERM)
 
     return {signal.SIGINT: on_int, signal.SIGTERM: on_term}
@@ -345,4 +350,7 @@ def run_app(app: typer.Typer, argv: list[str] | None = None) -> typing.NoReturn:
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
+        from ..interrupts import GATE
+
+        GATE.pending = None  # a signal noted for this command is not the next one's
     sys.exit(rv if isinstance(rv, int) else 0)
