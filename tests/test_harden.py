@@ -85,12 +85,13 @@ def test_errormap_whose_worker_is_killed_is_one_line(tmp_path):
     """A pool worker killed (SIGKILL, OOM): exit 3, one line, tables written (was exit 1)."""
     (tmp_path / "boom_ctrl.py").write_text(BOOM)
     env = {"PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    before = set(_children(os.getpid()))  # earlier tests' helpers (a resource tracker)
     p = biofoil("errormap", "-o", tmp_path / "em", "--radii", "8,16", "--speeds", "2.2",
                 "--length-c", "2", "--controllers", "boom_ctrl:Kill", "--workers", "2",
                 env=env, cwd=tmp_path)
     err = p.stderr.strip().splitlines()
     assert p.returncode == 3 and len(err) == 1 and "a worker process died" in err[0], err
-    assert (tmp_path / "em" / "errormap.csv").is_file() and _children(os.getpid()) == []
+    assert (tmp_path / "em" / "errormap.csv").is_file() and set(_children(os.getpid())) <= before
 
 
 WORKER_PROBE = """
