@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .defaults import PAPER
+from .defaults import PAPER, SMOOTH_PEAK
 
 
 class ConfigError(ValueError):
@@ -294,7 +294,7 @@ class FreeCase(_Strict):
             if abs(ang) > lim + 1e-12:
                 raise ValueError(f"schedule.theta_te_deg: {math.degrees(ang):g} deg at t = {t:g}"
                                  f" s exceeds max_te_deg = {v.max_te_deg:g}")
-        peak = 15.0 / 8.0 if self.schedule.ramp == "smooth" else 1.0  # body.schedule
+        peak = SMOOTH_PEAK if self.schedule.ramp == "smooth" else 1.0  # body.schedule
         for i in range(len(a) - 1):
             dt = self.schedule.times[i + 1] - self.schedule.times[i]
             rate = peak * abs(self.schedule.theta_te_deg[i + 1]

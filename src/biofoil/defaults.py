@@ -59,6 +59,11 @@ class PaperDefaults:
 
 PAPER = PaperDefaults()
 
+# peak rate of a rest-to-rest quintic (smoothstep) ramp over its mean rate: a smooth
+# [schedule] ramp keeps within max_te_rate_deg_s only if 15/8 x its mean rate does
+# (body.schedule; checked where case files are read, config.FreeCase)
+SMOOTH_PEAK = 15.0 / 8.0
+
 
 # Limits on the work one command takes on (docs/assumptions.md, faults); a command-line flag
 # or a case-file key raises each

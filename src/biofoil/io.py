@@ -160,7 +160,7 @@ WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, er
 TMP_PREFIX = ".tmp-"
 """Temporaries of the atomic writes are ``.tmp-<pid>-<random><suffix>``: the writer's process
 id in the name tells a live run's temporary from one a killed run left
-(:func:`biofoil.studies.batch.remove_stale`)."""
+(:func:`remove_stale`)."""
 
 
 class WriteError(OSError):
@@ -222,8 +222,9 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
     holder's process id. The lock is an ``flock`` on ``folder/.biofoil.lock``: the kernel
     drops it when its holder dies (even by SIGKILL), so a killed run never leaves it
     stale; the file is removed on release, and a folder made for the lock is removed
-    again if it is left empty. A lock the disk refuses (full) is a :class:`WriteError`
-    naming it."""
+    again if it is left empty. Holding it, the temporaries of dead writers there are removed
+    (:func:`remove_stale`). A lock the disk refuses (full) is a :class:`WriteError` naming
+    it."""
     import shutil
 
     folder = Path(folder)
@@ -237,6 +238,7 @@ def directory_lock(folder: str | Path, command: str = "biofoil"):
             shutil.rmtree(folder, ignore_errors=True)
         raise write_error(exc, lock) if is_write_error(exc) else exc from None
     try:
+        remove_stale(folder)  # a killed run's temporaries, now that no live run can own them
         yield lock
     finally:
         try:
@@ -288,6 +290,37 @@ def tmp_owner(name: str) -> int | None:
     rest = name[len(TMP_PREFIX):] if name.startswith(TMP_PREFIX) else ""
     pid, sep, _ = rest.partition("-")
     return int(pid) if sep and pid.isdigit() else None
+
+
+def remove_stale(folder: str | Path) -> list[Path]:
+    """Remove the temporaries (``.tmp-*``) a killed run's atomic writes left in ``folder``
+    and return them: only those provably stale, whose writer (the process id in the name,
+    :func:`tmp_owner`) is gone; a live process's are left alone. A temporary
+    without a process id in its name (an older biofoil's) counts as stale."""
+    gone = []
+    for stale in Path(folder).glob(".tmp-*"):
+        pid = tmp_owner(stale.name)
+        if pid is None or not pid_alive(pid):
+            stale.unlink(missing_ok=True)
+            gone.append(stale)
+    return gone
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` still exists and is not a zombie. (A pool worker the
+    executor's own thread has already reaped stays "alive" to its multiprocessing.Process
+    object, whose waitpid then fails: ask the OS instead.)"""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a zombie (dead, not yet reaped: a killed run's worker whose reaper is slow) is gone
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat.rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
 
 
 def write_bytes_atomic(path: str | Path, data, suffix: str = "", fsync: bool = False) -> Path:

@@ -237,7 +237,6 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
     import sys
 
     from ..io import directory_lock
-    from ..studies.batch import remove_stale
     from .demo import run_demo
 
     check_writable(output, directory=True)
@@ -254,7 +253,6 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
             typer.echo(f"  demo: {msg} ({key} %)", err=True)
 
     with directory_lock(output, "biofoil demo"):  # one run at a time writes there
-        remove_stale(output)
         if out.verbose or out.quiet or not sys.stderr.isatty():
             res = run_demo(output, prog, quick)
         else:

@@ -26,7 +26,6 @@ def paper(out: Out, output: Path = typer.Option(..., "-o", "--output", help="Out
     paper's settings (40 panels, dt 0.0025 s, linear ramps, the shipped network), resumable."""
     from .. import __version__
     from ..io import directory_lock
-    from ..studies import batch
     from ..studies import paper as pp
     from ..studies import paper_claims as pc
 
@@ -45,7 +44,6 @@ def paper(out: Out, output: Path = typer.Option(..., "-o", "--output", help="Out
     images: dict = {}
     try:
         with directory_lock(output, "biofoil paper"):
-            batch.remove_stale(output)
             try:
                 recs = out.progress(lambda cb: pp.run_figures(output, quick, workers, cb),
                                     "paper: Figs. 4, 5, 8, 12-14", every_case=True)

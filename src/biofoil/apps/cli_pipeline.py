@@ -77,7 +77,6 @@ def sweep(out: Out,
         client = batch.connect(scheduler)
         with directory_lock(output, "biofoil sweep"):
             locked = True
-            batch.remove_stale(output)
             res = out.progress(lambda cb: sw.run_sweep(cases, spec, output, workers, client,
                                                        cb, sw.provenance(o)),
                                "sweep simulations", every_case=True)
@@ -132,7 +131,6 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     from ..io import directory_lock, record_dataset, write_atomic_netcdf
     from ..options import check_cost, limit
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted
-    from ..studies import batch
     from .plotting import navigation_plots
 
     limit(max_steps, "--max-steps")
@@ -150,7 +148,6 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     out.config(case.model_dump(mode="json"))
     traj = output / "trajectory.nc"
     with directory_lock(output, "biofoil navigate"):  # one run at a time writes there
-        batch.remove_stale(output)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
@@ -327,7 +324,6 @@ def errormap(out: Out, output: Path = typer.Option(..., "-o", "--output",
         client = batch.connect(scheduler)
         with directory_lock(output, "biofoil errormap"):
             locked = True
-            batch.remove_stale(output)
             rows = out.progress(lambda cb: em.run_errormap(
                 runs, output, workers, client, str(model) if model else None, cb,
                 str(forward_model) if forward_model else None), "errormap runs",

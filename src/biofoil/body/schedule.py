@@ -21,8 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import SMOOTH_PEAK  # noqa: F401 (the quintic's peak / mean rate)
+
 RAMPS = ("linear", "smooth")
-SMOOTH_PEAK = 15.0 / 8.0  # peak rate of the rest-to-rest quintic / mean rate
 
 
 def _hermite5(a0, r0, c0, a1, h):

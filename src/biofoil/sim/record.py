@@ -36,23 +36,26 @@ def surface_power(r: StepResult, rho: float, u_ref: float) -> float:
     return 0.5 * rho * u_ref**2 * float(np.sum(r.cp * vn * r.panels.length))
 
 
-def body_energy(r: StepResult, rho: float, span: float, u_ref: float) -> tuple[float, float]:
-    """(kinetic energy of the fluid bound to the body [J], deformation power [W]), whole span.
+def bound_kinetic_energy(r: StepResult, rho: float, span: float) -> float:
+    """Kinetic energy of the fluid bound to the body [J], whole span: -(rho / 2) (closed
+    integral of phi (V . n) ds) (Lamb, *Hydrodynamics*, 1932, art. 45), V . n the surface's
+    normal velocity (= the fluid's, Eq. 1): the whole kinetic energy of the fluid for a body
+    without a wake (the added-mass energy, checked against the exact value of a
+    Karman-Trefftz section); with circulation the surface term of a potential cut at the
+    trailing edge (docs/method.md)."""
+    vn = np.einsum("ik,ik->i", r.v_cp, r.panels.normal)
+    return -0.5 * rho * span * float(np.sum(r.sol.phi * vn * r.panels.length))
 
-    Fluid: -(rho / 2) (closed integral of phi (V . n) ds) (Lamb, *Hydrodynamics*, 1932, art.
-    45), V . n the surface's normal velocity (= the fluid's, Eq. 1): the whole kinetic energy
-    of the fluid for a body without a wake (the added-mass energy, checked against the exact
-    value of a Karman-Trefftz section), and without the free wake's own energy otherwise
-    (docs/assumptions.md). Deformation power: the rate of work of the surface on the fluid
-    beyond the rigid motion, closed integral of p (V - V_rigid) . n ds (the surface pushes the
-    fluid with p n ds), p by Eq. 5."""
+
+def deformation_power(r: StepResult, rho: float, span: float, u_ref: float) -> float:
+    """Rate of work of the surface on the fluid beyond the rigid motion [W], whole span:
+    closed integral of p (V - V_rigid) . n ds (the surface pushes the fluid with p n ds),
+    p by Eq. 5."""
     pan, p = r.panels, r.pose
-    vn = np.einsum("ik,ik->i", r.v_cp, pan.normal)
-    ke = -0.5 * rho * span * float(np.sum(r.sol.phi * vn * pan.length))
     rel = pan.mid - np.array([p.x, p.y])
     vr = np.column_stack([p.u - p.omega * rel[:, 1], p.v + p.omega * rel[:, 0]])
     vdn = np.einsum("ik,ik->i", r.v_cp - vr, pan.normal)
-    return ke, 0.5 * rho * u_ref**2 * span * float(np.sum(r.cp * vdn * pan.length))
+    return 0.5 * rho * u_ref**2 * span * float(np.sum(r.cp * vdn * pan.length))
 
 
 @dataclass
@@ -198,7 +201,7 @@ class VehicleRecorder(FlowRecorder):
     def __init__(self, rec: FreeRecord, swimmer, every: int = 1):
         super().__init__(rec, swimmer.flow, every)
         self.mass, self.span, self.rho = swimmer.rigid.mass, swimmer.span, swimmer.flow.rho
-        self.inertia, self.u_ref = swimmer.rigid.inertia, swimmer.flow.u_ref
+        self.inertia = swimmer.rigid.inertia
         self.backend = swimmer.flow.backend
 
     def record(self, out: StepOutput) -> None:
@@ -211,7 +214,7 @@ class VehicleRecorder(FlowRecorder):
         p = r.pose
         rec.kinetic_energy_body.append(0.5 * self.mass * (p.u**2 + p.v**2)
                                        + 0.5 * self.inertia * p.omega**2)
-        rec.kinetic_energy_fluid.append(body_energy(r, self.rho, self.span, self.u_ref)[0])
+        rec.kinetic_energy_fluid.append(bound_kinetic_energy(r, self.rho, self.span))
         rec.work_deformation.append(float("nan"))  # WorkRecorder fills it in
 
 
@@ -228,7 +231,7 @@ class WorkRecorder(Recorder):
         self.work, self._last = 0.0, None
 
     def record(self, out: StepOutput) -> None:
-        power = body_energy(out.instant, self.rho, self.span, self.u_ref)[1]
+        power = deformation_power(out.instant, self.rho, self.span, self.u_ref)
         if self._last is not None:
             self.work += 0.5 * (power + self._last[1]) * (out.t - self._last[0])
         self._last = (out.t, power)

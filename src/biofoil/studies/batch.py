@@ -26,6 +26,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..io import pid_alive, remove_stale  # noqa: F401 (also this module's names)
+
 DASK_HINT = "pip install 'biofoil[dask]'"
 _ADDRESS = re.compile(r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(\d{1,5})")
 
@@ -75,22 +77,6 @@ def finished_ok(path: Path) -> bool:
     """The default test of a finished job: a valid file whose record has status "ok"."""
     rec = read_record(path)
     return rec is not None and rec.get("status") == "ok"
-
-
-def remove_stale(folder: str | Path) -> list[Path]:
-    """Remove the temporaries (``.tmp-*``) a killed run's atomic writes left in ``folder``
-    and return them: only those provably stale, whose writer (the process id in the name,
-    :func:`biofoil.io.tmp_owner`) is gone; a live process's are left alone. A temporary
-    without a process id in its name (an older biofoil's) counts as stale."""
-    from ..io import tmp_owner
-
-    gone = []
-    for stale in Path(folder).glob(".tmp-*"):
-        pid = tmp_owner(stale.name)
-        if pid is None or not pid_alive(pid):
-            stale.unlink(missing_ok=True)
-            gone.append(stale)
-    return gone
 
 
 # --------------------------------------------------------------------------------------------
@@ -259,25 +245,6 @@ def stop_pool(ex) -> None:
         if p.is_alive() and pid_alive(p.pid):
             p.kill()
             p.join(5)
-
-
-def pid_alive(pid: int) -> bool:
-    """Whether process ``pid`` still exists and is not a zombie. (A pool worker the
-    executor's own thread has already reaped stays "alive" to its multiprocessing.Process
-    object, whose waitpid then fails: ask the OS instead.)"""
-    import os
-
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:  # a zombie (dead, not yet reaped: a killed run's worker whose reaper is slow) is gone
-        stat = Path(f"/proc/{pid}/stat").read_text()
-        return stat.rsplit(")", 1)[1].split()[0] != "Z"
-    except (OSError, IndexError):
-        return True
 
 
 # --------------------------------------------------------------------------------------------
