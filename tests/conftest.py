@@ -1,4 +1,4 @@
-"""Shared fixtures."""
+"""Shared fixtures and helpers (``from conftest import invoke``)."""
 
 import pytest
 
@@ -13,3 +13,18 @@ def _restore_logging():
     yield
     root.setLevel(level)
     root.handlers[:] = handlers
+
+
+def invoke(*argv) -> tuple[int, str, str]:
+    """Run ``biofoil ARGV`` in-process; (exit code, stdout, stderr)."""
+    import contextlib
+    import io
+
+    from biofoil.apps.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+            pytest.raises(SystemExit) as exc:
+        main([str(a) for a in argv])
+    code = exc.value.code
+    return (0 if code is None else code), out.getvalue(), err.getvalue()

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from biofoil.apps.cli import main
 from biofoil.control.network import FEATURES, TARGET, shipped_model_path
+from conftest import invoke
 
 GOOD = "[body]\nn_panels = 24\n[solver]\ndt = 0.05\nt_end = 0.1\n"
 NAV = "[waypoints]\npoints = [[0.0, 0.0], [-2.5, 0.3]]\n"
@@ -332,18 +332,6 @@ def _tree(d: Path) -> dict:
     return {str(p): "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
             for p in sorted(d.rglob("*"))}
 
-
-def invoke(*argv) -> tuple[int, str, str]:
-    """Run ``biofoil ARGV`` in-process; (exit code, stdout, stderr)."""
-    import contextlib
-    import io
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            pytest.raises(SystemExit) as exc:
-        main([str(a) for a in argv])
-    code = exc.value.code
-    return (0 if code is None else code), out.getvalue(), err.getvalue()
 
 
 @pytest.mark.parametrize("args,needle", [b[1:] for b in BATTERY], ids=[b[0] for b in BATTERY])

@@ -20,21 +20,10 @@ from pathlib import Path
 
 import pytest
 
-from biofoil.apps.cli import main
+from conftest import invoke
 
 CASE = "[body]\nn_panels = 24\n[solver]\ndt = 0.05\nt_end = 0.15\n"
 
-
-def invoke(*argv) -> tuple[int, str, str]:
-    """Run ``biofoil ARGV`` in-process; (exit code, stdout, stderr)."""
-    import contextlib
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            pytest.raises(SystemExit) as exc:
-        main([str(a) for a in argv])
-    code = exc.value.code
-    return (0 if code is None else code), out.getvalue(), err.getvalue()
 
 
 class _Refusing(io.RawIOBase):
