@@ -152,3 +152,24 @@ def test_bad_field_grid_exits_2_naming_the_key(tmp_path, grid, key):
     code, _, err = invoke("run", _case(tmp_path, text), "-o", tmp_path / "x.nc")
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and key in err, err
+
+
+def test_plain_plot_draws_the_ambient_vortices_and_the_current(tmp_path):
+    """`biofoil plot` without --field (apps.plotting.plot_run): the ambient vortex's track
+    and last position in chords, and the steady current's arrow and speed."""
+    from biofoil.apps.plotting import _ambient_and_current, pyplot
+
+    out = tmp_path / "v.nc"
+    text = VORTEX.replace("[flow]\n", "[flow]\ncurrent = [0.3, 0.4]\n").replace(
+        "vortices = [[0.0, 0.0, 1.5]]", "vortices = [[0.0, 0.0, 1.5], [0.0, 0.1, -1.5]]")
+    assert invoke("run", _case(tmp_path, text), "-o", out)[0] == 0
+    fig, ax = pyplot().subplots()
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        _ambient_and_current(ax, ds, 0.1)
+        last = np.column_stack([ds["ambient_x"].values[-1], ds["ambient_y"].values[-1]]) / 0.1
+    dots = [c for c in ax.collections if c.get_label().startswith("ambient")]
+    assert len(dots) == 1 and np.allclose(dots[0].get_offsets(), last)
+    assert len(ax.lines) == 2                 # one track per vortex
+    assert [t.get_text() for t in ax.texts if t.get_text()] == ["current 0.5 m/s"]
+    assert invoke("plot", out)[0] == 0
+    assert (tmp_path / "v.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -102,6 +102,7 @@ def plot_run(netcdf: Path, out: Path) -> Path:
         if ok.any():
             ax.scatter(wx[ok], wy[ok], s=4, c=np.sign(wg[ok]), cmap="coolwarm", vmin=-1, vmax=1,
                        label="wake (red CCW, blue CW)")
+        _ambient_and_current(ax, ds, c)
         ax.set(xlabel="x / c", ylabel="y / c", aspect="equal",
                title=f"{Path(netcdf).name}: trajectory, outlines, wake")
         ax.legend(loc="best", fontsize=8)
@@ -116,6 +117,30 @@ def plot_run(netcdf: Path, out: Path) -> Path:
             ax2.grid(alpha=0.3)
     fig.tight_layout()
     return save_figure(fig, out, dpi=120)
+
+
+def _ambient_and_current(ax, ds, c: float) -> None:
+    """[flow] on the trajectory plot: the ambient vortices' tracks (thin lines) and their
+    last positions (large dots, red CCW, blue CW); a steady current's arrow, or the
+    time-varying current's last value, in the upper left corner (axes coordinates)."""
+    if "ambient_x" in ds:
+        axv, ayv = ds["ambient_x"].values / c, ds["ambient_y"].values / c
+        ax.plot(axv, ayv, "-", color="0.5", lw=0.5)
+        g = ds["ambient_gamma"].values[-1]
+        ax.scatter(axv[-1], ayv[-1], s=36, c=np.sign(g), cmap="coolwarm", vmin=-1, vmax=1,
+                   edgecolors="k", zorder=5, label="ambient vortices (last position)")
+    cur = None
+    if "current_u" in ds.attrs:
+        cur = (float(ds.attrs["current_u"]), float(ds.attrs["current_v"]))
+    elif "current_table" in ds.attrs:
+        cur = tuple(json.loads(ds.attrs["current_table"])[-1][1:3])
+    if cur is not None and np.hypot(*cur) > 0:
+        s = np.hypot(*cur)
+        ax.annotate("", xy=(0.08 + 0.08 * cur[0] / s, 0.9 + 0.08 * cur[1] / s),
+                    xytext=(0.08, 0.9), xycoords="axes fraction",
+                    arrowprops={"arrowstyle": "->", "color": "tab:green", "lw": 1.5})
+        ax.text(0.17, 0.9, f"current {s:.3g} m/s", transform=ax.transAxes, fontsize=8,
+                color="tab:green", va="center")
 
 
 def sweep_plot(out_dir: Path) -> Path:
