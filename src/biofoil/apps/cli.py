@@ -15,6 +15,7 @@ import typer
 
 from .. import __version__
 from ..io import json_text
+from .cli_flow import benchmark_app
 from .cli_output import (
     MAX_PANELS_HELP,
     MAX_STEPS_HELP,
@@ -284,6 +285,7 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
 for _cmd in (run, validate, plot, bench, sweep, navigate, train, train_forward, tune, errormap,
              demo, paper, swimmap):
     app.command()(_cmd)
+app.add_typer(benchmark_app, name="benchmark")  # `biofoil benchmark street` (cli_flow)
 
 
 def main(argv: list[str] | None = None) -> None:
