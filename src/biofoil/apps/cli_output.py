@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import inspect
 import json
+import os
 import sys
 import time
 import typing
@@ -170,10 +171,12 @@ def setup(quiet: bool, verbose: bool) -> Out:
     if quiet and verbose:
         fail("--quiet and --verbose cannot be used together")
     from ..flow.singularities import BackendError, resolve_backend
+    from ..flow.threads import ThreadsError, parse_mode
 
     try:
         resolve_backend()  # a bad BIOFOIL_BACKEND stops every command before any work
-    except BackendError as exc:
+        parse_mode(os.environ.get("BIOFOIL_THREADS"))  # and so does a bad BIOFOIL_THREADS
+    except (BackendError, ThreadsError) as exc:
         fail(exc)
     if quiet:
         warnings.simplefilter("ignore")

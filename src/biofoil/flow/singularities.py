@@ -34,6 +34,8 @@ import types
 import numpy as np
 from numba import njit, prange
 
+from .threads import AUTO_MIN_PANEL_WORK, PARALLEL_MIN_WORK, parallel  # noqa: F401
+
 TWO_PI = 2.0 * np.pi
 _JIT = dict(cache=True, fastmath=True, error_model="numpy")
 BACKENDS = ("numba", "numpy")
@@ -219,9 +221,8 @@ def _compiled(fn, parallel: bool):
     return njit(parallel=parallel, **_JIT)(clone)
 
 
-# Small problems run serially: waking the thread pool costs more than the work below
-# PARALLEL_MIN_WORK pair interactions (and sweep workers set numba to one thread anyway).
-PARALLEL_MIN_WORK = 200_000
+# Which variant runs is threads.parallel's choice (BIOFOIL_THREADS; serial below a measured
+# size and whenever no other core is idle): docs/performance.md.
 _panels_velocity_par = _compiled(_panels_velocity_kernel, True)
 _panels_velocity_ser = _compiled(_panels_velocity_kernel, False)
 
@@ -235,8 +236,8 @@ def panels_velocity(nodes, sigma, gamma, points, backend: str = "numba"):
                                   points)
     out = np.empty((len(points), 2))
     if len(points):
-        k = (_panels_velocity_par if len(points) * (len(nodes) - 1) >= PARALLEL_MIN_WORK
-             else _panels_velocity_ser)
+        k = (_panels_velocity_par if parallel(len(points) * (len(nodes) - 1),
+                                              AUTO_MIN_PANEL_WORK) else _panels_velocity_ser)
         k(np.ascontiguousarray(nodes), np.ascontiguousarray(sigma, float),
                             np.ascontiguousarray(gamma, float), np.ascontiguousarray(points),
                             out)
@@ -314,7 +315,7 @@ def blob_velocity(src, strength, core, targets, backend: str = "numba"):
         return blob_velocity_np(src, strength, core, targets)
     ou = np.empty(p)
     ov = np.empty(p)
-    k = _blob_velocity_par if p * len(src) >= PARALLEL_MIN_WORK else _blob_velocity_ser
+    k = _blob_velocity_par if parallel(p * len(src)) else _blob_velocity_ser
     k(np.ascontiguousarray(src[:, 0]), np.ascontiguousarray(src[:, 1]),
                       np.ascontiguousarray(strength, float), float(core) ** 2,
                       np.ascontiguousarray(targets[:, 0]), np.ascontiguousarray(targets[:, 1]),
