@@ -158,7 +158,7 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float,
     else:
         wm, wg = np.zeros(2), 0.0
     if backend != "numpy":
-        px, py = _impulse_kernel(panels.normal, sol.phi, panels.length,
+        px, py = impulse_sums(panels.normal, sol.phi, panels.length,
                                  np.ascontiguousarray(wake.pos), wake.gamma, wm[0], wm[1], wg,
                                  sol.te[0], sol.te[1], gb)
         return rho * np.array([px, py])
@@ -171,7 +171,7 @@ def fluid_impulse(panels: Panels, sol: Instant, wake: Wake, rho: float,
 
 
 @njit(cache=True, error_model="numpy")
-def _impulse_kernel(normal, phi, length, pos, gamma, wmx, wmy, wg, tex, tey, gb):
+def impulse_sums(normal, phi, length, pos, gamma, wmx, wmy, wg, tex, tey, gb):
     """fluid_impulse / rho in one pass (the same sums)."""
     px = 0.0
     py = 0.0
@@ -201,7 +201,7 @@ def amalgamate(wake: Wake, center: np.ndarray, d_far: float, frac: float,
                     np.concatenate([head.beta, tail.beta])), n
     if backend == "numpy" or wake.m < 2:
         return amalgamate_np(wake, center, d_far, frac, parity)
-    pos, gam, beta, n = _amalgamate_kernel(np.ascontiguousarray(wake.pos),
+    pos, gam, beta, n = amalgamate_kernel(np.ascontiguousarray(wake.pos),
                                            np.ascontiguousarray(wake.gamma),
                                            np.ascontiguousarray(wake.beta), float(center[0]),
                                            float(center[1]), float(d_far), float(frac),
@@ -212,7 +212,7 @@ def amalgamate(wake: Wake, center: np.ndarray, d_far: float, frac: float,
 
 
 @njit(cache=True, error_model="numpy")
-def _amalgamate_kernel(p, g, beta, cx, cy, d_far, frac, parity):
+def amalgamate_kernel(p, g, beta, cx, cy, d_far, frac, parity):
     m = g.shape[0]
     merge = np.zeros(m, dtype=np.bool_)
     n = 0

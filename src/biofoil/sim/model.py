@@ -21,10 +21,20 @@ import numpy as np
 from ..body.geometry import Panels
 from ..body.kinematics import Pose
 from ..defaults import PAPER
-from ..flow import wakepanel
+from ..flow import fused, wakepanel
+from ..flow import kutta as kutta_form
+from ..flow.bodymatrix import GL_W, GL_X
+from ..flow.farfield import panels_velocity_far
 from ..flow.loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
-from ..flow.panel import BodyInstant, BodyMatrices, Instant, body_matrices, solve_instant
-from ..flow.singularities import resolve_backend
+from ..flow.panel import (
+    WAKE_MARGIN,
+    BodyInstant,
+    BodyMatrices,
+    Instant,
+    body_matrices,
+    solve_instant,
+)
+from ..flow.singularities import blob_velocity, resolve_backend
 from ..flow.wake import (
     Wake,
     amalgamate,
@@ -87,6 +97,10 @@ class FlowState:
 
 KUTTA = ("pressure", "circulation")
 LOADS = ("pressure", "impulse")
+FUSED = True
+"""The default of ``UnsteadyFlow(fused=None)``: the fused compiled instant and advance
+(flow/fused.py) where :meth:`UnsteadyFlow.fused_applies` allows them (tests set it False to
+run the phase-by-phase compiled path)."""
 
 
 class UnsteadyFlow:
@@ -109,13 +123,16 @@ class UnsteadyFlow:
                "impulse": the force F = -dP/dt of the fluid's impulse (wake.fluid_impulse,
                wake included) by Eq. 5's backward difference, the moment the pressures'
                (Cp is still Eq. 5's)
+    fused      the compiled instant and advance in one call each (flow/fused.py; the same
+               results bit for bit) where :meth:`fused_applies` allows; None: ``FUSED``
     """
 
     def __init__(self, contour: np.ndarray, ref_point: np.ndarray, dt: float, core: float,
                  lifting: bool = True, u_ref: float = 1.0, rho: float = PAPER.rho,
                  tol: float = 1e-10, max_iter: int = 50, wake_fallback: bool = False,
                  amalgamation: tuple[float, float] | None = None, backend: str | None = None,
-                 kutta: str = "circulation", loads: str = "pressure"):
+                 kutta: str = "circulation", loads: str = "pressure",
+                 fused: bool | None = None):
         if loads not in LOADS:
             raise ValueError(f"loads must be one of {LOADS}, got {loads!r}")
         self.load_model = loads
@@ -136,6 +153,7 @@ class UnsteadyFlow:
         # the kernels, chosen once: "numba" (compiled) or "numpy" (the reference); None reads
         # BIOFOIL_BACKEND (default numba)
         self.backend = resolve_backend(backend)
+        self.fused = FUSED if fused is None else bool(fused)
         self.state = FlowState()
         self.shape_version = 0
         self.set_shape(contour)
@@ -205,9 +223,95 @@ class UnsteadyFlow:
         only by moving vortices out of the body and adding this instant's potential to the
         history; :meth:`advance` takes the result on."""
         body = self.place(pose, shape_velocity)
+        if self.fused_applies():
+            res = self._solve_fused(t, pose, body)
+            if res is not None:
+                return res
         self.keep_wake_outside(body)
         sol = self.solve_unknowns(body, pose)
         return self.loads(t, pose, body, sol)
+
+    # -- the fused compiled path ----------------------------------------------------------
+    def fused_applies(self) -> bool:
+        """The one rule of the fused path (flow/fused.py): the compiled kernels ("numba"), a
+        lifting body, no ambient vortices, and ``self.fused``. Otherwise, and for any instant
+        the fused call hands back (a free vortex inside the body, an iteration that did not
+        converge, a Kutta quadratic without a real root, non-finite values), the phases run
+        one by one; the results are the same bit for bit either way. A subclass or a patch
+        that replaces a phase method (loads, solve_unknowns, keep_wake_outside) gets the
+        phases too."""
+        cls = type(self)
+        return (self.fused and self.backend == "numba" and self.lifting
+                and self.state.n_ambient == 0 and cls.loads is PHASES[0]
+                and cls.solve_unknowns is PHASES[1] and cls.keep_wake_outside is PHASES[2])
+
+    def _solve_fused(self, t: float, pose: Pose, body: BodyInstant) -> StepResult | None:
+        """keep_wake_outside, solve_unknowns and loads of the placed ``body`` in one compiled
+        call (fused.instant), or None where it hands the instant back."""
+        st, mats, pan = self.state, self.mats, body.panels
+        wake = st.wake
+        # the two angles NumPy computes (fused.py): the TE bisector and the wedge's sector
+        e_bis = pan.te_bisector()
+        bis = float(np.arctan2(e_bis[1], e_bis[0]))
+        wedge = float(np.arccos(np.clip(-pan.tangent[-1] @ pan.tangent[0], -1.0, 1.0)))
+        half_ext = np.pi - 0.5 * wedge - WAKE_MARGIN
+        g = st.guess_body
+        gd, gt = (0.0, 0.0) if g is None else (float(g[0]), float(g[1] + pose.theta))
+        kt = self._kutta_history()
+        c_k, h_k = (0.0, 0.0) if kt is None else (float(kt[0]), float(kt[1]))
+        ph, ih = st.phi_hist, st.imp_hist
+        none = np.zeros(0)
+        impulse = self.load_model == "impulse"
+        out = fused.instant(
+            pan.nodes, pan.mid, pan.tangent, pan.normal, pan.length, body.v_cp, body.v_te,
+            np.ascontiguousarray(body.rot), float(pose.x), float(pose.y), bis, half_ext,
+            mats.Ainv, mats.An, mats.At, mats.Bn, mats.Bt, mats.Ainv_Bn, mats.perimeter,
+            mats.i_le, mats.le_node, mats.anchor, mats.path, mats.path_w, mats.phi_src,
+            float(mats.phi_bound), np.ascontiguousarray(wake.pos),
+            np.ascontiguousarray(wake.gamma, dtype=float),
+            np.ascontiguousarray(wake.beta, dtype=float), self.core * self.core,
+            float(st.gamma_bound), self.dt, g is not None, gd, gt, float(self.tol),
+            int(self.max_iter), c_k, h_k, GL_X, GL_W, ph[-1] if ph else none,
+            ph[-2] if len(ph) > 1 else none, min(len(ph), 2), self.u_ref,
+            0.5 * self.rho * self.u_ref**2, impulse, self.rho,
+            ih[-1] if ih else np.zeros(2), ih[-2] if len(ih) > 1 else np.zeros(2),
+            min(len(ih), 2))
+        (status, sigma, gamma, q, phi, beta, delta, theta_w, gamma_w, it, res_n, kr,
+         res_w, cp, fx, fy, m, imp) = out
+        if status != wakepanel.CONVERGED:
+            return None
+        res_k = kutta_form.residual(kr[0], kr[1], kr[2] * gamma + kr[3]
+                                    - 2.0 * c_k * float(kr[4]) / self.dt)
+        P = mats.perimeter
+        sol = Instant(sigma, gamma, gamma * P, q, phi, beta, pan.nodes[0].copy(), delta,
+                      theta_w, gamma_w, it, res_n, res_k, res_w, False)
+        st.phi_hist = (ph + [phi])[-3:]
+        if impulse:
+            st.imp_hist = (ih + [imp])[-3:]
+        return StepResult(t, pose, pan, body.v_cp, sol, cp, fx, fy, m,
+                          float(wake.gamma.sum()) + sol.wake_panel_circulation)
+
+    def _advance_fused(self, res: StepResult) -> None:
+        """shed_and_convect and amalgamate after a lifting instant: the two velocity kernels,
+        then one compiled call (fused.shed_convect)."""
+        st, sol, pan = self.state, res.sol, res.panels
+        wake = st.wake
+        a, b = sol.wake_panel
+        pts = np.vstack([wake.pos, (0.5 * (a + b))[None, :]])
+        u = panels_velocity_far(pan.nodes, sol.sigma, np.full(pan.n, sol.gamma), pts)
+        if wake.m:
+            u += blob_velocity(wake.pos, wake.gamma, self.core, pts)
+        st.n_adv += 1
+        am = self.amalgamation
+        d_far, frac = (0.0, 0.0) if am is None else (float(am[0]), float(am[1]))
+        pos, gam, beta, n = fused.shed_convect(
+            pts, u, np.ascontiguousarray(wake.pos), np.ascontiguousarray(wake.gamma,
+                                                                         dtype=float),
+            np.ascontiguousarray(sol.beta, dtype=float), sol.te, float(sol.delta),
+            float(sol.theta_w), float(sol.gamma_w), self.dt, am is not None,
+            float(res.pose.x), float(res.pose.y), d_far, frac, st.n_adv % 2)
+        st.wake = Wake(pos, gam, beta)
+        st.vortices_merged += int(n)
 
     def keep_wake_outside(self, body: BodyInstant) -> None:
         """On return no free vortex lies inside the placed body (wake.keep_out_of_body)."""
@@ -285,6 +389,17 @@ class UnsteadyFlow:
         wake panel is a free vortex, every free vortex has moved with the local velocity, and
         Gamma_{k-1} is its bound circulation; bound plus wake circulation is unchanged."""
         st = self.state
+        if self.fused_applies() and res.sol.delta > 0.0:
+            self._advance_fused(res)
+        else:
+            self._advance_phases(res)
+        st.gamma_bound = res.sol.gamma_bound
+        if self.lifting:
+            st.guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)
+
+    def _advance_phases(self, res: StepResult) -> None:
+        """shed_and_convect, then amalgamate (the phase-by-phase advance)."""
+        st = self.state
         st.wake = shed_and_convect(res.panels, res.sol, st.wake, self.core, self.dt,
                                    self.backend)
         st.n_adv += 1
@@ -293,6 +408,7 @@ class UnsteadyFlow:
             st.wake, n = amalgamate(st.wake, np.array([res.pose.x, res.pose.y]), d_far,
                                     frac, st.n_adv, self.backend, keep=st.n_ambient)
             st.vortices_merged += n
-        st.gamma_bound = res.sol.gamma_bound
-        if self.lifting:
-            st.guess_body = (res.sol.delta, res.sol.theta_w - res.pose.theta)
+
+
+PHASES = (UnsteadyFlow.loads, UnsteadyFlow.solve_unknowns, UnsteadyFlow.keep_wake_outside)
+"""The phase methods the fused instant stands in for (UnsteadyFlow.fused_applies)."""
