@@ -62,6 +62,9 @@ def test_table_columns_and_rows(quick):
         assert s["episodes"] == 2 and s["successes"] == k
         lo, hi = s["wilson95"]
         assert 0 <= lo <= s["success_rate"] <= hi <= 1
+        lost = sum(r["success"] == "False" and "diverged" in r["note"]
+                   for r in rows if r["controller"] == name)
+        assert s["resolved"] == 2 - lost
     for f in ("summary.json", "summary.md", "benchmark.png", "options.json"):
         assert (d / f).is_file(), f
     assert (d / "benchmark.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -147,6 +150,13 @@ def test_naive_turns_toward_the_target():
     assert ctrl.act(_obs((0, 0), east, (-5, 0.1))) == pytest.approx(-math.radians(15))
     # heading -x (the paper's default), target toward +y: to its right, so positive
     assert ctrl.act(_obs((0, 0), math.pi, (-5, 2))) > 0
+
+
+def test_naive_points_at_a_given_target():
+    from biofoil.control.protocol import ControllerContext, make_controller
+
+    ctrl = make_controller("naive", ControllerContext(), {"target_x": 5.0, "target_y": -1.0})
+    assert ctrl.act(_obs((0, 0), 0.0, (5, 1))) > 0        # the given target, to the right
 
 
 def test_naive_in_the_protocol():

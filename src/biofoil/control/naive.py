@@ -3,7 +3,7 @@ Gunnarson et al. 2021, Nature Communications 12:7143, which "always points towar
 target"; docs/flow.md "Navigating through a vortex street").
 
 It knows where it is (``x``), where its nose points (``heading``) and where the path ends
-(``path``'s end point, the target), nothing of the current or of the flow around it. A
+(``path``'s end point, or a target it is given), nothing of the current or of the flow around it. A
 proportional heading loop asks for a turn rate, turned into the trailing-edge command by the
 vehicle's measured steady-turn gain as in :class:`biofoil.control.los_pid.LosPid`
 (a held deflection theta_TE turns at omega c / V = -theta_TE / k_te, docs/navigation.md):
@@ -35,11 +35,14 @@ class Naive:
 
     ``kp``: the turn-rate gain (dimensionless, per V / c), 1.5 as LOS-PID's gait gain;
     ``k_te``: the steady-turn gain, 0.72 (the swimming vehicle's, control.los_pid.GAIT_GAINS;
-    the coasting vehicle's 0.71 within 2 %)."""
+    the coasting vehicle's 0.71 within 2 %); ``target_x``, ``target_y`` [m]: the point to
+    swim to, if not the path's end (studies.street continues its path past the target)."""
 
     kp: float = 1.5
     k_te: float = 0.72
     max_te: float = math.radians(PAPER.max_te_deg)
+    target_x: float | None = None
+    target_y: float | None = None
     name: str = field(default="naive", init=False)
 
     @classmethod
@@ -59,7 +62,9 @@ class Naive:
         """No memory."""
 
     def target(self, obs: dict) -> np.ndarray:
-        """The point it swims to: the path's end (its last waypoint)."""
+        """The point it swims to: (target_x, target_y) if given, else the path's end."""
+        if self.target_x is not None and self.target_y is not None:
+            return np.array([self.target_x, self.target_y], dtype=float)
         path = obs["path"]
         return np.asarray(path.point(obs["path_length"]), dtype=float)
 

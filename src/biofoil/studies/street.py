@@ -57,6 +57,7 @@ class StreetSpec:
     angle_deg: float = 35.0       # start->target direction from +x
     disc_c: float = 1.0
     success_c: float = 1.0
+    overshoot_c: float = 3.0      # the path goes on past the target (navigate ends there)
     limit_factor: float = 2.5     # time limit / (L / g), g the crabbing ground speed
     n_panels: int = PAPER.n_panels
     dt: float = 0.004
@@ -150,17 +151,28 @@ def time_limit(spec: StreetSpec, ep: Episode) -> float:
     return spec.limit_factor * ep.distance / spec.ground_speed()
 
 
+def waypoints(spec: StreetSpec, ep: Episode) -> list[list[float]]:
+    """The path: the straight line start -> target continued ``overshoot_c`` past the target
+    (three collinear waypoints, so the spline is that line). navigate() ends a run when the
+    vehicle's projection reaches the path's end: ending at the target would stop a vehicle
+    the moment it came abreast of it, still closing in (a pursuit in a current is closest
+    downstream of the target), so the path goes on and the run ends that far past it."""
+    d = np.subtract(ep.target, ep.start)
+    end = np.asarray(ep.target) + spec.overshoot_c * spec.chord * d / np.hypot(*d)
+    return [list(ep.start), list(ep.target), end.tolist()]
+
+
 def case_dict(spec: StreetSpec, ep: Episode) -> dict:
-    """The episode's navigation case: the 2-waypoint path start -> target, the vehicle at the
-    start heading for the target at V through the water, the tail-beat gait with ITTC-57
-    drag and the speed loop at V, the street (and the current)."""
+    """The episode's navigation case: the path start -> target (:func:`waypoints`), the
+    vehicle at the start heading for the target at V through the water, the tail-beat gait
+    with ITTC-57 drag and the speed loop at V, the street (and the current)."""
     heading = math.degrees(math.atan2(ep.target[1] - ep.start[1], ep.target[0] - ep.start[0]))
     flow = {"street": street_table(spec, ep)}
     if spec.current:
         flow["current"] = [spec.flow_speed, 0.0]
     t_max = time_limit(spec, ep)
-    return {"body": {"n_panels": spec.n_panels}, "waypoints": {"points": [list(ep.start),
-                                                                          list(ep.target)]},
+    return {"body": {"n_panels": spec.n_panels},
+            "waypoints": {"points": waypoints(spec, ep)},
             "initial": {"x": ep.start[0], "y": ep.start[1], "speed": spec.speed,
                         "heading_deg": heading},
             "gait": {"kind": "tail-beat", "frequency_hz": spec.frequency_hz,
@@ -173,14 +185,18 @@ def case_dict(spec: StreetSpec, ep: Episode) -> dict:
             "output": {"n_snapshots": 0}}
 
 
-def build_controller(case, name: str, key: str = "--controllers"):
+def build_controller(case, name: str, target=None, key: str = "--controllers"):
     """``name`` built as control.navigation.case_controller builds a case's controller under
-    a gait (its gait defaults, max_te the bias the gait leaves), without the case naming it."""
+    a gait (its gait defaults, max_te the bias the gait leaves), without the case naming it;
+    the naive one is given the ``target`` [m] to point at."""
     from ..control.protocol import ControllerContext, make_controller
     from ..control.speed import GAIT_OPTIONS, case_steering_limit
 
     ctx = replace(ControllerContext.from_case(case), max_te=case_steering_limit(case))
-    return make_controller(name, ctx, dict(GAIT_OPTIONS.get(name, {})), key)
+    opts = dict(GAIT_OPTIONS.get(name, {}))
+    if name == "naive" and target is not None:
+        opts.update(target_x=float(target[0]), target_y=float(target[1]))
+    return make_controller(name, ctx, opts, key)
 
 
 # --------------------------------------------------------------------------------------------
@@ -227,7 +243,7 @@ def simulate(spec: StreetSpec, ep: Episode, controller: str) -> dict:
     from ..sim.clock import SimulationDiverged
 
     case = parse_case(case_dict(spec, ep), f"street episode {ep.index}")
-    ctrl = build_controller(case, controller)
+    ctrl = build_controller(case, controller, ep.target)
     nav = case.navigation
     limit = nav.max_time_s
     t0 = time.perf_counter()
@@ -238,7 +254,7 @@ def simulate(spec: StreetSpec, ep: Episode, controller: str) -> dict:
             res = navigate(case, Path2D(case.waypoints.points), ctrl, nav.sampling_s,
                            nav.lookahead_s, limit)
         a = res.record.arrays()
-        end = "abreast of the target" if res.completed else "time limit"
+        end = "past the target" if res.completed else "time limit"
     except SimulationDiverged as exc:
         a = exc.record.arrays() if exc.record is not None else {"time": np.zeros(0)}
         end, note = "diverged", f"diverged: {exc}"
@@ -321,7 +337,7 @@ def check_options(controllers: str, episodes_n: int, seed: int, quick: bool = Fa
     ep = episodes(spec, seed, 1)[0]
     case = parse_case(case_dict(spec, ep), "street episode 0")
     for s in names:
-        build_controller(case, s)
+        build_controller(case, s, ep.target)
     return spec, names
 
 

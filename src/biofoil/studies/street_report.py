@@ -31,7 +31,8 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     den = 1.0 + z * z / n
     mid = p + z * z / (2 * n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return (max(0.0, (mid - half) / den), min(1.0, (mid + half) / den))
+    lo, hi = max(0.0, (mid - half) / den), min(1.0, (mid + half) / den)
+    return (min(lo, p), max(hi, p))  # p itself when round-off puts a bound past it
 
 
 def records(jobs: list, out_dir: Path) -> list[tuple[str, object, dict | None]]:
@@ -76,6 +77,7 @@ def summarize(spec, recs: list, opts: dict, provenance: dict, reused: int) -> di
     for name in opts["controllers"]:
         done = [r for c, _, r in recs if c == name and r is not None and r["status"] == "ok"]
         k, n = sum(bool(r["success"]) for r in done), len(done)
+        n_lost = sum(r.get("end") == "diverged" and not r["success"] for r in done)
         lo, hi = wilson(k, n)
         times = [r["time_s"] for r in done if r["success"]]
         per[name] = {"episodes": n, "successes": k, "success_rate": k / n if n else None,
@@ -84,6 +86,10 @@ def summarize(spec, recs: list, opts: dict, provenance: dict, reused: int) -> di
                      "median_final_distance_c": float(np.median(
                          [r["final_distance_c"] for r in done])) if done else None,
                      "diverged": sum(r.get("end") == "diverged" for r in done),
+                     # the episodes the model resolved (a divergence before the arrival
+                     # leaves the outcome unknown): the rate among them, beside the headline
+                     "resolved": n - n_lost, "success_rate_resolved":
+                         k / (n - n_lost) if n - n_lost else None,
                      "ends": {e: sum(r.get("end") == e for r in done)
                               for e in sorted({r.get("end") for r in done})}}
     failed = [{"controller": c, "episode": ep.index, "error": r.get("error", "")}
@@ -112,17 +118,23 @@ def markdown(summ: dict) -> str:
              f"{sp['spacing_c']:g} c, b = {sp['row_ratio']:g} a, Gamma = "
              f"{summ['circulation']:.3g} m^2/s; start and target {sp['width_c']:g} c across, "
              f"{sp['angle_deg']:g} deg from downstream; success within {sp['success_c']:g} c.",
+             "Diverged: the run stopped on a solver failure (a street vortex at the "
+             "trailing edge: the unsteady Kutta condition has no real root); it counts as a "
+             "failure unless the vehicle had arrived, and the last column leaves out the "
+             "episodes lost before the arrival.",
              "", "| controller | episodes | success rate | Wilson 95 % | mean time of "
-             "successes | median final distance | diverged |", "|---|---|---|---|---|---|---|"]
+             "successes | median final distance | diverged | rate among the resolved |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, r in summ["controllers"].items():
         if not r["episodes"]:
-            lines.append(f"| {name} | 0 | - | - | - | - | - |")
+            lines.append(f"| {name} | 0 | - | - | - | - | - | - |")
             continue
         lo, hi = r["wilson95"]
         mt = "-" if r["mean_time_success_s"] is None else f"{r['mean_time_success_s']:.2f} s"
         lines.append(f"| {name} | {r['episodes']} | {100 * r['success_rate']:.1f} % | "
                      f"{100 * lo:.1f}-{100 * hi:.1f} % | {mt} | "
-                     f"{r['median_final_distance_c']:.2f} c | {r['diverged']} |")
+                     f"{r['median_final_distance_c']:.2f} c | {r['diverged']} | "
+                     f"{_pct(r['success_rate_resolved'])} of {r['resolved']} |")
     lines += ["", "Gunnarson et al. 2021 (Nature Communications 12:7143), a cylinder wake "
               "(Navier-Stokes), swimmer at 0.8 U: "
               + ", ".join(f"{k} {100 * v:g} %" for k, v in PUBLISHED.items())
@@ -131,6 +143,10 @@ def markdown(summ: dict) -> str:
         lines.append(f"Not in the rates: {len(summ['failed'])} failed, {summ['missing']} "
                      "missing episodes.")
     return "\n".join(lines) + "\n"
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{100 * v:.1f} %"
 
 
 def write_figure(spec, recs: list, summ: dict, path: Path) -> Path:
@@ -194,7 +210,7 @@ def write_figure(spec, recs: list, summ: dict, path: Path) -> Path:
         lo, hi = r["wilson95"]
         labels.append(name)
         vals.append(r["success_rate"])
-        errs.append((r["success_rate"] - lo, hi - r["success_rate"]))
+        errs.append((max(r["success_rate"] - lo, 0.0), max(hi - r["success_rate"], 0.0)))
     x = np.arange(len(labels))
     ax.bar(x, vals, color="tab:green", yerr=np.array(errs).T if errs else None, capsize=3)
     pub = list(PUBLISHED.items())
