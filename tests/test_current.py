@@ -1,11 +1,12 @@
 """Uniform currents (issue [flow] part 1, sim.water): Galilean invariance of prescribed and
 free runs, an accelerating stream past a fixed cylinder (Froude-Krylov plus added mass), a
-neutrally buoyant vehicle keeping pace with accelerating water, bad input, navigation refused."""
+neutrally buoyant vehicle keeping pace with accelerating water, bad input (navigation in a
+current: tests/test_nav_current.py)."""
 
 import numpy as np
 import pytest
 
-from biofoil.config import ConfigError, parse_case
+from biofoil.config import parse_case
 from biofoil.sim.freeswim import run_free
 from biofoil.sim.simulation import run_case
 from biofoil.sim.water import Current
@@ -130,15 +131,3 @@ def test_bad_current_exit_2_one_line(tmp_path, flow, key):
     code, _, err = invoke("run", f, "-o", tmp_path / "out.nc")
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and key in lines[0], err
-
-
-def test_navigation_in_a_current_is_refused(tmp_path):
-    with pytest.raises(ConfigError, match="flow.current: navigation in a current is not "
-                       "built yet"):
-        parse_case({"waypoints": {"points": [[0.0, 0.0], [-2.0, 0.0]]}, "initial": {},
-                    "flow": {"current": [0.0, 0.15]}})
-    f = tmp_path / "nav.toml"
-    f.write_text("[initial]\nspeed = 1.0\n[waypoints]\npoints = [[0.0, 0.0], [-2.0, 0.0]]\n"
-                 "[flow]\ncurrent = [0.0, 0.15]\n")
-    code, _, err = invoke("navigate", f, "-o", tmp_path / "nav.nc")
-    assert code == 2 and "flow.current" in err and len(err.strip().splitlines()) == 1, err

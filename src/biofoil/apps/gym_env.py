@@ -33,7 +33,9 @@ Observation (float32, shape (8,); lengths in chords c, clipped to the space's bo
 ====  =========================================================================  ===========
 
 The look-ahead point is the path point V * lookahead_s further along the path (in arc length)
-than the closest point, or the path end (line-of-sight guidance). The paper's point (the one
+than the closest point, or the path end (line-of-sight guidance). In a [flow] current the
+positions, V (3), the path error and the end test are inertial (sim.water.inertial_state), the
+look-ahead's V is the speed through the water. The paper's point (the one
 whose coordinate along the nose is V * Delta_T) is not used: its forward coordinate is fixed
 by construction and would carry no information.
 
@@ -81,6 +83,7 @@ from ..config import ConfigError, FreeCase, NavCase, parse_case
 from ..control.navigation import Path2D, PathError
 from ..control.speed import steering_room
 from ..defaults import PAPER, wrap_angle
+from ..sim.water import inertial_state
 from . import gym_paths
 from .gym_paths import PATH_FAMILIES, random_path, value_range
 from .gym_propulsion import Propulsion, bias_now, check_propulsion, command_bias
@@ -317,7 +320,7 @@ class WaypointEnv(gym.Env):
 
     # ----------------------------------------------------------------------------------------
     def _xy(self) -> np.ndarray:
-        st = self.swimmer.state
+        st = inertial_state(self.swimmer)   # in a [flow] current: + X_c(t) (sim.water)
         return np.array([st.x, st.y], dtype=float)
 
     def _at_end(self, X) -> bool:
@@ -337,13 +340,12 @@ class WaypointEnv(gym.Env):
 
     def _observe(self) -> np.ndarray:
         sw, c, p = self.swimmer, self.chord, self.path
-        st = sw.state
-        X = self._xy()
-        V = float(np.hypot(st.u, st.v))
+        st, X = inertial_state(sw), self._xy()
+        V, V_w = float(np.hypot(st.u, st.v)), float(np.hypot(sw.state.u, sw.state.v))
         fwd = np.array([-math.cos(st.theta), -math.sin(st.theta)])   # the nose direction
         ey = np.array([-math.sin(st.theta), math.cos(st.theta)])     # body y_b (starboard)
         self._e = self.cross_track()
-        self._target = tgt = p.point(min(p.length, self._s_hint + V * self.lookahead_s))
+        self._target = tgt = p.point(min(p.length, self._s_hint + V_w * self.lookahead_s))
         T = p.tangent(self._s_hint)
         herr = -wrap_angle(math.atan2(T[1], T[0]) - math.atan2(fwd[1], fwd[0]))
         max_te, max_rate = self._limits()

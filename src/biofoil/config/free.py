@@ -210,7 +210,7 @@ class Waypoints(Strict):
 class Navigation(Strict):
     sampling_s: PosFloat = PAPER.sampling_s    # Delta_T between network calls
     lookahead_s: PosFloat = PAPER.lookahead_s  # the look-ahead Delta_T (training Delta_T1)
-    controller: str = "paper-nn"      # "paper-nn" | "los-pid" | "mpc" | "module:Class"
+    controller: str = "paper-nn"  # a name of control.protocol.BUILTIN or "module:Class"
     controller_options: dict[str, float] = Field(default_factory=dict)  # e.g. {kp = 1.2}
     max_time_s: PosFloat = 60.0
     model: str | None = None          # the controller's model file; default: the shipped one
@@ -239,11 +239,11 @@ class Navigation(Strict):
     @field_validator("controller")
     @classmethod
     def _controller(cls, v: str) -> str:
-        if v in ("paper-nn", "los-pid", "mpc") or re.fullmatch(
+        if v in ("paper-nn", "los-pid", "mpc", "naive", "rl") or re.fullmatch(
                 r"[A-Za-z_][\w.]*:[A-Za-z_][\w.]*", v):
             return v
-        raise ValueError(f"unknown controller {v!r} (available: paper-nn, los-pid, mpc, or "
-                         "'module:Class')")
+        raise ValueError(f"unknown controller {v!r} (available: paper-nn, los-pid, mpc, "
+                         "naive, rl, or 'module:Class')")
 
 
 class NavCase(FreeCase):
@@ -252,8 +252,6 @@ class NavCase(FreeCase):
 
     @model_validator(mode="after")
     def _speed(self):
-        if self.flow is not None and self.flow.has_current:  # issue [flow] part 6
-            raise ValueError("flow.current: navigation in a current is not built yet")
         if self.navigation.speed is None:
             if self.navigation.speed_options:
                 raise ValueError("navigation.speed_options: set navigation.speed to use the "

@@ -50,6 +50,21 @@ class LosPid:
     theta_TE = -k_te c r_cmd / V, clipped to +-max_te. Anti-windup: the integral stops
     growing while the command is saturated in the direction the error pushes it
     (conditional integration), and its contribution is bounded by max_te.
+
+    In a current (the observation's ``current`` C non-zero; issue [flow] part 6,
+    control.water_nav) and with ``current_ff`` = 1 (the default) the loop acts on the course
+    through the water chi_w (the direction of ``u_water``, ``v_water``), which the yaw turns
+    one to one, toward chi_d + beta_c(chi_d), beta_c the crab angle that makes the course over
+    the ground chi_d (the velocity triangle, control.water_nav.crab_angle; Fossen 2011, sec.
+    10.3: a course set through a heading needs the crab angle, which integral LOS estimates
+    when the current is unknown; here it is known, so it is fed forward and the integral
+    does not carry it). V is the speed through the water (the turn gain k_te and the gain
+    scaling are hydrodynamic); the feed-forward r_ff = kappa U_t^2 / (V cos beta_c) is the
+    yaw rate that keeps the water course on chi_p + beta_c(chi_p) along the curve
+    (control.water_nav.water_turn_rate), and r_d adds the LOS rate d atan(-e / Delta) / dt
+    (with de/dt = U sin(chi - chi_p), U and chi over the ground) times d(chi + beta_c) / d chi.
+    ``current_ff`` = 0 flies the still-water law on the inertial observation (the ground
+    course and speed): the uncompensated comparison of docs/navigation.md.
     """
 
     delta_c: float = 2.0
@@ -58,6 +73,7 @@ class LosPid:
     kd: float = 0.0
     k_te: float = 0.71
     preview_c: float = 0.2
+    current_ff: float = 1.0
     max_te: float = math.radians(PAPER.max_te_deg)
     name: str = field(default="los-pid", init=False)
 
@@ -73,6 +89,9 @@ class LosPid:
         for k in ("delta_c", "k_te", "max_te"):
             if not gains[k] > 0:
                 raise ConfigError(f"{key}: los-pid option {k!r} must be > 0 (got {gains[k]!r})")
+        if gains.get("current_ff", 1.0) not in (0, 1):
+            raise ConfigError(f"{key}: los-pid option 'current_ff' must be 0 or 1 (got "
+                              f"{gains['current_ff']!r})")
         return cls(**gains)
 
     def reset(self) -> None:
@@ -83,7 +102,8 @@ class LosPid:
     def act(self, obs: dict) -> float:
         """theta_TE command [rad] for an observation (the keys of
         :func:`biofoil.control.navigation.observation`; uses chord, speed, cross_track, path_angle,
-        course, omega, s, t, sampling_s and path or curvature)."""
+        course, omega, s, t, sampling_s and path or curvature; in a current also current,
+        speed_water, u_water, v_water)."""
         c = obs["chord"]
         V = max(obs["speed"], 1e-6)
         e, chi_p = obs["cross_track"], obs["path_angle"]
@@ -98,6 +118,18 @@ class LosPid:
             kappa = obs["curvature"]
         r_ff = V * kappa
         r_d = r_ff - Delta * V * math.sin(chi - chi_p) / (Delta**2 + e**2)
+        cur = obs.get("current")
+        if self.current_ff and cur is not None and np.any(cur):   # class docstring
+            from .water_nav import crab_angle, water_turn_rate
+
+            U = V
+            V = max(obs["speed_water"], 1e-6)
+            chi_d = chi_p + math.atan(-e / Delta)
+            chi_err = wrap_angle(chi_d + crab_angle(chi_d, V, cur)
+                                 - math.atan2(obs["v_water"], obs["u_water"]))
+            r_ff = water_turn_rate(chi_p, kappa, V, cur)[0]
+            r_d = r_ff - (water_turn_rate(chi_d, 0.0, V, cur)[1] * Delta * U
+                          * math.sin(chi - chi_p) / (Delta**2 + e**2))
         dt = obs["sampling_s"] if self._t_prev is None else max(obs["t"] - self._t_prev, 0.0)
         self._t_prev = obs["t"]
         w = V / c

@@ -37,6 +37,16 @@ class Mpc:
     between the measured and the model's motion over the last interval (lateral
     displacement and pitch change per step) is low-pass filtered (exponential average with
     weight ``disturbance_gain`` on the newest) and added to every predicted step.
+
+    In a current (the observation's ``current`` C non-zero; issue [flow] part 6): the model
+    was learned in still water, so it predicts the motion through the water (its inputs are
+    the water-relative ``speed_water`` and the lateral velocity of ``u_water``, ``v_water``
+    in body axes). The water carries every point at C, so the predicted inertial position
+    after step k is the water-relative one plus the drift C k Delta_T2 (x = x_w + X_c(t),
+    sim.water; C held at its present value over the horizon, exact for a steady current),
+    and the measured displacement the disturbance estimate compares with the model has the
+    drift (C_0 + C_1) / 2 (t_1 - t_0) taken out (trapezoidal, exact for C linear in time).
+    The course over the last step and the path errors are then those over the ground.
     """
 
     model: Any
@@ -91,18 +101,31 @@ class Mpc:
 
         return chain(self.model, np.repeat(x0[None, :], len(cmds), axis=0), cmds, self.bias)
 
-    def cost(self, obs: dict, cmds: np.ndarray) -> np.ndarray:
-        """J of each command sequence (n, horizon) [rad] from the observation."""
-        path = obs["path"]
-        c, V = obs["chord"], max(obs["speed"], 1e-6)
+    def predict(self, obs: dict, cmds: np.ndarray) -> np.ndarray:
+        """The predicted inertial centre of mass (n, horizon, 2) [m] after each step of each
+        command sequence (n, horizon) [rad] (in a current with the water's drift, class
+        docstring)."""
+        c, V, vb, cur = self._water(obs)
         dt2 = self.model.dt2
         th0 = obs["theta"]
-        x0 = np.array([V * dt2 / c, obs["v_body"] / V, obs["omega"] * c / V,
+        x0 = np.array([V * dt2 / c, vb / V, obs["omega"] * c / V,
                        obs["theta_te_prev"], obs["theta_te"], 0.0])
         pred = self._chain(x0, cmds)
         xb = np.array([math.cos(th0), math.sin(th0)])
         yb = np.array([-math.sin(th0), math.cos(th0)])
         pts = obs["x"] + V * dt2 * (pred[..., :1] * xb + pred[..., 1:2] * yb)  # (n, H, 2)
+        if cur is not None:    # the water's drift over k steps (class docstring)
+            pts = pts + dt2 * np.arange(1, pts.shape[1] + 1)[:, None] * cur
+        return pts
+
+    def cost(self, obs: dict, cmds: np.ndarray) -> np.ndarray:
+        """J of each command sequence (n, horizon) [rad] from the observation."""
+        path, c = obs["path"], obs["chord"]
+        pts = self.predict(obs, cmds)
+        _, V, _, cur = self._water(obs)
+        dt2 = self.model.dt2
+        if cur is not None:     # the search reaches as far as the ground speed can go
+            V = V + float(np.hypot(*cur))
         e, ang = _path_errors(path, pts.reshape(-1, 2), obs["s"],
                               V * dt2 * self.horizon + 2.0 * c)
         e = e.reshape(pts.shape[:2])
@@ -126,7 +149,7 @@ class Mpc:
     def act(self, obs: dict) -> float:
         """theta_TE command [rad]: u_1 of the best sequence (see the class docstring) for an
         observation of :func:`biofoil.control.navigation.observation` (it needs ``path``)."""
-        c, V = obs["chord"], max(obs["speed"], 1e-6)
+        c, V, vb, cur = self._water(obs)
         dt2 = self.model.dt2
         per = max(1, int(round(obs["sampling_s"] / dt2)))
         self._update_bias(obs, per)
@@ -148,20 +171,37 @@ class Mpc:
             h /= 5.0
         u = float(best[0])
         # remember the first-interval prediction (without the bias) for the next update
-        x0 = np.array([V * dt2 / c, obs["v_body"] / V, obs["omega"] * c / V,
+        x0 = np.array([V * dt2 / c, vb / V, obs["omega"] * c / V,
                        obs["theta_te_prev"], obs["theta_te"], u])
-        self._last = (np.asarray(obs["x"], float).copy(), obs["theta"], V, x0, per)
+        self._last = (np.asarray(obs["x"], float).copy(), obs["theta"], V, x0, per,
+                      obs["t"], cur)
         return u
+
+    @staticmethod
+    def _water(obs: dict) -> tuple:
+        """(chord, V, v_b, C): the speed and lateral body velocity the forward model takes
+        (through the water) and the current (None in still water, where V and v_b are the
+        observation's ``speed`` and ``v_body`` as before)."""
+        c, cur = obs["chord"], obs.get("current")
+        if cur is None or not np.any(cur):
+            return c, max(obs["speed"], 1e-6), obs["v_body"], None
+        th, u, v = obs["theta"], obs["u_water"], obs["v_water"]
+        return (c, max(obs["speed_water"], 1e-6), -math.sin(th) * u + math.cos(th) * v,
+                np.asarray(cur, dtype=float))
 
     def _update_bias(self, obs: dict, per: int) -> None:
         if self._last is None or self.disturbance_gain <= 0:
             return
-        X0, th0, V0, x0, per0 = self._last
+        X0, th0, V0, x0, per0, t0, cur0 = self._last
         m = self.model
         saved, self.bias = self.bias, np.zeros(6)
         pred = self._chain(x0, np.full((1, per0), x0[5]))[0, -1]
         self.bias = saved
         d = np.asarray(obs["x"], float) - X0
+        cur1 = self._water(obs)[3]
+        if cur0 is not None or cur1 is not None:   # the drift taken out (class docstring)
+            k0, k1 = (np.zeros(2) if x is None else x for x in (cur0, cur1))
+            d = d - 0.5 * (k0 + k1) * (obs["t"] - t0)
         c0, s0 = math.cos(th0), math.sin(th0)
         scale = V0 * m.dt2
         meas = np.array([(c0 * d[0] + s0 * d[1]) / scale, (-s0 * d[0] + c0 * d[1]) / scale,

@@ -20,6 +20,11 @@ defaults control.speed.GAIT_OPTIONS (case_controller). Without a gait nothing of
 
 Navigation error: perpendicular distance from the body reference point (centre of mass) to
 the path, in chords.
+
+In a [flow] current (issue [flow] part 6, control.water_nav) the path, its error, the start
+check and the completion test, and the positions and velocities the controller observes are
+inertial (sim.water.inertial_state: the water-frame state shifted by X_c(t), C(t)); the
+speed loop holds the speed through the water. Still water runs the code it ran before.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..defaults import PAPER, wrap_angle
+from ..defaults import PAPER
 from .paper import PaperController  # noqa: F401 (apps/demo.py imports it from here)
 from .path import (  # noqa: F401 (moved to control.path; imported from here elsewhere)
     MAX_START_OFFSET_C,
@@ -39,6 +44,7 @@ from .path import (  # noqa: F401 (moved to control.path; imported from here els
     check_start,
     lookahead_point,
 )
+from .water_nav import observation  # noqa: F401 (moved to control.water_nav; public here)
 
 DT2 = PAPER.dt2  # Delta_T2 of the training data [s]
 
@@ -60,10 +66,15 @@ class NavResult:
     speed_target: float | None = None  # [m/s], navigation.speed
     speed_log: dict | None = None      # the speed loop's t [s], speed, frequency per update
     speed_transient_s: float = 5.0     # [s] left out of the speed figures
+    current: object = None             # sim.water.Current of the run (None: still water)
 
     def summary(self, chord: float) -> dict:
         """The run's figures; with a gait also control.speed.speed_figures (the speed
-        target, the cycle-mean speed error after the transient, mean power)."""
+        target, the cycle-mean speed error after the transient, mean power). In a current
+        the speed figures are of the speed through the water (the record is inertial:
+        control.water_nav.water_arrays) and ``mean_speed_water`` is added."""
+        from .water_nav import water_arrays
+
         a = self.record.arrays()
         e = self.error_c
         out = {"rms_error_c": float(np.sqrt(np.mean(e**2))), "max_error_c": float(e.max()),
@@ -73,10 +84,13 @@ class NavResult:
                "n_commands": len(self.commands_deg),
                "wake_fallback_steps": int(a["wake_fallback"].sum()),
                "backend": self.record.backend}
+        aw = water_arrays(a, self.current)
+        if self.current is not None:
+            out["mean_speed_water"] = float(np.mean(np.hypot(aw["u"], aw["v"])))
         if self.swimming:
             from .speed import speed_figures
 
-            out.update(speed_figures(a, self.speed_target, self.speed_transient_s))
+            out.update(speed_figures(aw, self.speed_target, self.speed_transient_s))
         return out
 
 
@@ -105,6 +119,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     from ..sim.clock import Simulation
     from ..sim.freeswim import Swimmer
     from ..sim.record import wake_array
+    from ..sim.water import inertial_state
 
     dt = case.solver.dt
     n_max = int(round(max_time_s / dt))
@@ -130,9 +145,15 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     if ramp is None:
         ramp = getattr(getattr(case, "navigation", None), "ramp", "smooth")
     controller.reset()
-    check_start(path, np.array([sw.state.x, sw.state.y]), c)
+
+    def xy() -> np.ndarray:
+        """The centre of mass, inertial (sw.state itself in still water)."""
+        st = inertial_state(sw)
+        return np.array([st.x, st.y])
+
+    check_start(path, xy(), c)
     recorders = sw.recorders(every=1)
-    res = NavResult(recorders[0].result(), path)
+    res = NavResult(recorders[0].result(), path, current=sw.current)
     swim = sw.gait is not None
     loop = None
     if swim:
@@ -148,7 +169,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
 
                 raise ConfigError(str(exc)) from None
             res.speed_log = loop.log
-    speeds = [float(np.hypot(sw.state.u, sw.state.v))]
+    speeds = [float(np.hypot(sw.state.u, sw.state.v))]    # through the water
     if gait_filter is None:
         gait_filter = getattr(nav_cfg, "gait_filter", "cycle-mean")
     filt = None
@@ -156,6 +177,8 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
         from .cycle_filter import CycleFilter
         from .speed import filter_lead, turn_lead
 
+        # fed the water-frame state: the turn lead rotates the velocity through the water,
+        # and the known current is added to the estimate at the present instant (observation)
         filt = CycleFilter(dt)
         filt.push(sw.state)
     hist_theta, hist_te = [sw.state.theta], [bias_angle(sw)]
@@ -164,11 +187,11 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
         warnings.warn(f"path segments {tight} turn tighter than 2 chords; the vehicle may "
                       "not follow them", stacklevel=2)
     errors = []
-    nav = {"s_hint": path.project(np.array([sw.state.x, sw.state.y]))[0], "s_now": 0.0}
+    nav = {"s_hint": path.project(xy())[0], "s_now": 0.0}
 
     def where(sim) -> None:
         """Before each step: the closest path point; stop at the path's end."""
-        X = np.array([sw.state.x, sw.state.y])
+        X = xy()
         s_now, _ = path.project(X, nav["s_hint"], 4.0 * c)
         nav["s_hint"] = nav["s_now"] = s_now
         if s_now >= path.length - 0.05 * c or (path.length - s_now < 0.5 * c and
@@ -222,8 +245,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
         speeds.append(float(np.hypot(sw.state.u, sw.state.v)))
         if filt is not None:
             filt.push(sw.state)
-        errors.append(path.project(np.array([sw.state.x, sw.state.y]), nav["s_hint"],
-                                   4.0 * c)[1] / c)
+        errors.append(path.project(xy(), nav["s_hint"], 4.0 * c)[1] / c)
         if progress:
             progress(min(nav["s_now"] / path.length, 1.0))
 
@@ -232,8 +254,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     res.record = recorders[0].finish()
     res.record.snapshots.append((sw.t, sw.outline(), wake_array(sw.flow.wake)))
     res.error_c = np.asarray(errors) if errors else np.zeros(1)
-    X = np.array([sw.state.x, sw.state.y])
-    res.final_distance_c = float(np.hypot(*(X - path.point(path.length))) / c)
+    res.final_distance_c = float(np.hypot(*(xy() - path.point(path.length))) / c)
     return res
 
 
@@ -352,87 +373,3 @@ def case_controller(case, model: str | None = None, key: str = "navigation.contr
 
         opts = {**GAIT_OPTIONS.get(nav.controller, {}), **(opts or {})}
     return make_controller(nav.controller, ctx, opts, key)
-
-
-def observation(sw, path: Path2D, s_now: float, lookahead_s: float, theta_prev: float,
-                theta_te_prev: float, sampling_s: float = DT2, state=None, last=None) -> dict:
-    """The observation a controller's ``act`` receives (see
-    :mod:`biofoil.control.controllers` for the
-    protocol), built from a :class:`~biofoil.sim.freeswim.Swimmer` at its current state and a path.
-
-    ``s_now`` [m] is the arc length of the path point closest to the centre of mass (from
-    :meth:`Path2D.project`); ``theta_prev`` and ``theta_te_prev`` [rad] are the pitch and the
-    trailing-edge angle Delta_T2 = 0.25 s earlier (the current ones at the start). ``state``
-    (a RigidState; default ``sw.state``) is the motion observed (a gait's period mean).
-
-    Keys (SI units, radians, inertial frame: x right, y up, angles counter-clockwise from +x,
-    unless said otherwise):
-
-    * ``t``, ``dt``, ``sampling_s``, ``lookahead_s`` [s]: time, solver step, controller
-      sampling interval, look-ahead time Delta_T1; ``chord`` [m]; ``max_te`` [rad],
-      ``max_te_rate`` [rad/s]: the vehicle's trailing-edge limits.
-    * ``x`` (2,) [m]: centre of mass; ``u``, ``v`` [m/s]: its inertial velocity; ``speed``
-      [m/s]; ``u_body``, ``v_body`` [m/s]: the velocity in body axes (x_b from the nose to the
-      tail, y_b 90 deg counter-clockwise from it), so forward motion has ``u_body`` < 0;
-      ``omega`` [rad/s]: yaw rate, counter-clockwise positive.
-    * ``theta`` [rad]: pitch (the nose points along (-cos theta, -sin theta)); ``theta_prev``;
-      ``heading`` = theta + pi wrapped to [-pi, pi) [rad]: the nose direction; ``course``
-      [rad]: the direction of the velocity.
-    * ``theta_te``, ``theta_te_prev`` [rad]: trailing-edge angle now and Delta_T2 earlier
-      (positive turns the tail toward +y_b, which turns the vehicle clockwise).
-    * ``target`` (2,) [m]: the paper's look-ahead point (forward coordinate V lookahead_s along
-      the nose); ``dy`` [m]: its lateral coordinate in body axes (the paper's Delta_y).
-    * ``s``, ``path_length`` [m]: arc length of the closest path point and of the path;
-      ``cross_track`` [m]: signed distance from the path, positive to its left (Fossen's
-      cross-track error with the opposite sign convention is ``-cross_track``);
-      ``path_angle`` [rad]: the path tangent's direction at ``s``; ``curvature`` [1/m]: signed
-      curvature at ``s`` (positive turning counter-clockwise); ``curvature_ahead`` [1/m]: its
-      mean over the next V lookahead_s of path.
-    * ``path``: the :class:`Path2D` itself (for model-based controllers).
-
-    With a gait (navigation under thrust) ``theta_te`` and ``theta_te_prev`` are the steering
-    BIAS the tail beats about, ``max_te`` and ``max_te_rate`` what the gait leaves to it
-    (:func:`biofoil.control.speed.steering_room`), and there are ``theta_te_total`` [rad] (bias
-    plus beat), ``gait_frequency`` [Hz] and ``speed_target`` [m/s] (None without a speed
-    loop). With [sensors], the lateral line at ``last`` (the clock's latest StepOutput):
-    ``sensor_p`` [Pa], ``sensor_t``, ``sensor_x_c``, ``sensor_side``, ``sensor_q_ref``
-    (:meth:`biofoil.sim.sensors.SensorReader.observation`).
-    """
-    from ..sim.sensors import line_observation
-
-    st = sw.state if state is None else state
-    c = sw.case.body.chord
-    veh = sw.case.vehicle
-    X = np.array([st.x, st.y])
-    V = float(np.hypot(st.u, st.v))
-    cth, sth = np.cos(st.theta), np.sin(st.theta)
-    fwd = np.array([-cth, -sth])      # nose direction
-    ey = np.array([-sth, cth])        # body y axis
-    target = lookahead_point(path, X, fwd, s_now, V * lookahead_s)
-    e, chi_p = path.frame(X, s_now)
-    s_far = min(path.length, s_now + max(V * lookahead_s, 1e-9))
-    k_ahead = float(np.mean(path.signed_curvature(np.linspace(s_now, s_far, 21))))
-    max_te, max_rate = np.radians(veh.max_te_deg), np.radians(veh.max_te_rate_deg_s)
-    extra = {}
-    if sw.gait is not None:
-        from .speed import steering_room
-
-        max_te, max_rate = steering_room(sw)
-        extra = {"theta_te_total": float(sw.theta_te()), "speed_target": None,
-                 "gait_frequency": float(sw.gait.osc.frequency(sw.t))}
-    extra.update(line_observation(sw, last))   # {} without [sensors]
-    return {**extra, "t": float(sw.t), "dt": float(sw.dt), "sampling_s": float(sampling_s),
-            "lookahead_s": float(lookahead_s), "chord": float(c),
-            "max_te": float(max_te), "max_te_rate": float(max_rate),
-            "x": X, "u": float(st.u), "v": float(st.v), "speed": V,
-            "u_body": float(cth * st.u + sth * st.v), "v_body": float(-sth * st.u + cth * st.v),
-            "omega": float(st.omega), "theta": float(st.theta), "theta_prev": float(theta_prev),
-            "heading": float(wrap_angle(st.theta + np.pi)),
-            "course": float(np.arctan2(st.v, st.u)),
-            "theta_te": float(bias_angle(sw)), "theta_te_prev": float(theta_te_prev),
-            "target": target, "dy": float((target - X) @ ey),
-            "s": float(s_now), "path_length": float(path.length), "cross_track": e,
-            "path_angle": chi_p, "curvature": float(path.signed_curvature(s_now)),
-            "curvature_ahead": k_ahead, "path": path}
-
-

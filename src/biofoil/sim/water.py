@@ -163,3 +163,17 @@ def froude_krylov(r, accel: np.ndarray, rho: float, u_ref: float):
     m = float(np.sum(d[:, 0] * f[:, 1] - d[:, 1] * f[:, 0]))
     return replace(r, cp=r.cp + p / (0.5 * rho * u_ref**2), fx=r.fx + float(f[:, 0].sum()),
                    fy=r.fy + float(f[:, 1].sum()), moment=r.moment + m)
+
+
+def inertial_state(sw, state=None):
+    """The Swimmer ``sw``'s state (or ``state``, a water-frame RigidState at ``sw.t``) in the
+    inertial frame: x, y + X_c(t), u, v + C(t), theta and omega unchanged (module docstring).
+    Without a current (``sw.current`` None) the state object itself, so that still-water runs
+    compute exactly what they did (what navigation and the Gym env observe, issue [flow]
+    part 6)."""
+    st = sw.state if state is None else state
+    cur = getattr(sw, "current", None)
+    if cur is None:
+        return st
+    dx, dy, cu, cv = cur.offsets(sw.t)
+    return type(st)(st.x + dx, st.y + dy, st.theta, st.u + cu, st.v + cv, st.omega)
