@@ -188,6 +188,10 @@ def test_path_error_is_the_recorded_inertial_track_and_summary_water_speed():
     assert s["mean_speed_water"] == pytest.approx(float(np.mean(np.hypot(aw["u"], aw["v"]))))
     assert abs(s["mean_speed_water"] - s["mean_speed"]) > 0.02
     assert res.completed and s["max_error_c"] < 0.2
+    # the final snapshot (outline, wake) is inertial too: its trailing-edge node one step
+    # from the last recorded one (the water frame's would be |C| t = 0.5 c away)
+    te = res.record.snapshots[-1][1][0]
+    assert np.hypot(te[0] - ds["te_x"].values[-1], te[1] - ds["te_y"].values[-1]) < 0.05 * C
 
 
 def test_speed_loop_holds_the_speed_through_the_water():

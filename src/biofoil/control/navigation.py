@@ -118,7 +118,7 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     from ..body.schedule import Schedule, smooth_command
     from ..sim.clock import Simulation
     from ..sim.freeswim import Swimmer
-    from ..sim.record import wake_array
+    from ..sim.record import frame_at, inertial_points, wake_array
     from ..sim.water import inertial_state
 
     dt = case.solver.dt
@@ -252,7 +252,9 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     Simulation(sw, n_max, recorders=recorders, state_checks=sw.state_checks(), before=[where],
                after=[track], controller=steer, sampling_steps=per).run()
     res.record = recorders[0].finish()
-    res.record.snapshots.append((sw.t, sw.outline(), wake_array(sw.flow.wake)))
+    fr = frame_at(sw.current, sw.t)         # in a current the snapshot is made inertial
+    res.record.snapshots.append((sw.t, inertial_points(sw.outline(), fr),
+                                 inertial_points(wake_array(sw.flow.wake), fr)))
     res.error_c = np.asarray(errors) if errors else np.zeros(1)
     res.final_distance_c = float(np.hypot(*(xy() - path.point(path.length))) / c)
     return res
