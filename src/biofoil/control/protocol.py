@@ -18,7 +18,7 @@ from typing import Any, Protocol, runtime_checkable
 from ..config import ConfigError
 from ..defaults import DATA_DIR, PAPER
 
-BUILTIN = ("paper-nn", "los-pid", "mpc", "naive")
+BUILTIN = ("paper-nn", "los-pid", "mpc", "naive", "rl")
 _USER = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 
 
@@ -97,6 +97,10 @@ def make_controller(name: str, context: ControllerContext | None = None,
         from .mpc import Mpc
 
         return Mpc.from_context(ctx, key=key, **opts)
+    if name == "rl":  # the learned policy (control.rl; its file: ctx.model, else shipped)
+        from .rl import RlController
+
+        return RlController.from_context(ctx, key=key, **opts)
     if name == "naive":  # points at the target (studies.street's baseline)
         from .naive import Naive
 
