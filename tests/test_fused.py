@@ -111,3 +111,49 @@ def test_any_inside():
     assert fused.any_inside(np.array([[2.0, 2.0], [0.5, 0.5]]), square)
     assert not fused.any_inside(np.array([[2.0, 2.0], [0.5, 1.5]]), square)
     assert not fused.any_inside(np.zeros((0, 2)), square)
+
+
+def _solve_by_columns(A, B):
+    """Gaussian elimination with partial pivoting in plain Python floats, the back
+    substitution a sum per column (dense_solve before its row-wise loop)."""
+    M, X = A.tolist(), B.tolist()
+    n, m = len(M), len(X[0])
+    for k in range(n):
+        p = max(range(k, n), key=lambda i: (abs(M[i][k]), -i))
+        M[k], M[p] = M[p], M[k]
+        X[k], X[p] = X[p], X[k]
+        inv = 1.0 / M[k][k]
+        for i in range(k + 1, n):
+            f = M[i][k] * inv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    M[i][j] -= f * M[k][j]
+                for j in range(m):
+                    X[i][j] -= f * X[k][j]
+    for k in range(n - 1, -1, -1):
+        inv = 1.0 / M[k][k]
+        for j in range(m):
+            s = X[k][j]
+            for i in range(k + 1, n):
+                s -= M[k][i] * X[i][j]
+            X[k][j] = s * inv
+    return np.array(X)
+
+
+def test_compiled_panels_and_dense_solve_bit_for_bit():
+    """bodymatrix.panels_of is Panels.from_nodes, and dense_solve's row-wise back
+    substitution gives the column-wise sums' values (the same operations in the same
+    order)."""
+    from biofoil.body.geometry import Panels
+    from biofoil.body.vehicle import VertebraBody
+    from biofoil.flow.bodymatrix import body_matrices, dense_solve, panels_of
+
+    vb = VertebraBody(n_panels=24)
+    for th in np.radians([0.0, 7.0, -18.0]):
+        c = vb.contour(th)
+        a, b = Panels.from_nodes(c), panels_of(c)
+        for f in ("nodes", "mid", "tangent", "normal", "length"):
+            assert np.array_equal(getattr(a, f), getattr(b, f)), f
+        m = body_matrices(b)
+        for A, B in ((m.An, np.eye(24)), (m.G, m.S[:, :3].copy())):
+            assert np.array_equal(dense_solve(A, B), _solve_by_columns(A, B))

@@ -8,12 +8,12 @@ Core module: numpy / scipy / numba.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from numba import njit
-from scipy.linalg import lu_factor, lu_solve
 
 from ..body.geometry import Panels
 from . import singularities
@@ -54,14 +54,25 @@ def dense_solve(A, B):
                     M[i, j] -= f * M[k, j]
                 for j in range(m):
                     X[i, j] -= f * X[k, j]
+    # back substitution, row k of X at once (contiguous: it vectorises); each X[k, j] takes
+    # the same subtractions in the same order (i ascending) as a sum per column would
     for k in range(n - 1, -1, -1):
         inv = 1.0 / M[k, k]
+        for i in range(k + 1, n):
+            c = M[k, i]
+            for j in range(m):
+                X[k, j] -= c * X[i, j]
         for j in range(m):
-            s = X[k, j]
-            for i in range(k + 1, n):
-                s -= M[k, i] * X[i, j]
-            X[k, j] = s * inv
+            X[k, j] = X[k, j] * inv
     return X
+
+
+def lu_solve(lu, b):
+    """scipy.linalg.lu_solve, imported when first called: only the NumPy reference factors
+    (importing scipy.linalg was a tenth of a one-step run's start-up; issue [rl] 3)."""
+    from scipy.linalg import lu_solve as solve
+
+    return solve(lu, b)
 
 
 @dataclass(frozen=True)
@@ -157,8 +168,13 @@ def body_matrices(panels: Panels, backend: str = "numba") -> BodyMatrices:
         np.fill_diagonal(th, 0.0)  # principal value on a straight panel
         TH = th / TWO_PI
     else:
-        An, At, Bn, Bt, S, TH = singularities.self_matrices(panels.nodes, panels.mid,
-                                                            panels.normal, panels.tangent)
+        # the compiled path in one call (the same formulas and products, bit for bit)
+        (An, At, Bn, Bt, S, anchor, phi_src, phi_bound, path, path_w, phi_rigid, i_le, Ainv,
+         Ainv_Bn, G) = _matrices(panels.nodes, panels.mid, panels.normal, panels.tangent,
+                                 panels.perimeter, _GL16_X, _GL16_W, GL_X, GL_W)
+        return BodyMatrices(An, None, At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
+                            panels.nodes[i_le].copy(), None, S, phi_rigid, int(i_le),
+                            panels.perimeter, Ainv, Ainv_Bn, G)
     i_le = panels.i_le
     c_le = panels.mid[i_le]
     anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
@@ -179,6 +195,8 @@ def body_matrices(panels: Panels, backend: str = "numba") -> BodyMatrices:
     r, nrm = panels.mid, panels.normal
     g = np.column_stack([nrm[:, 0], nrm[:, 1], r[:, 0] * nrm[:, 1] - r[:, 1] * nrm[:, 0]])
     if reference:
+        from scipy.linalg import lu_factor
+
         lu, green_lu = lu_factor(An), lu_factor(G)
         Ainv = lu_solve(lu, np.eye(n))
         phi_rigid = lu_solve(green_lu, S @ g)
@@ -191,6 +209,72 @@ def body_matrices(panels: Panels, backend: str = "numba") -> BodyMatrices:
                         panels.nodes[i_le].copy(), green_lu, S, phi_rigid, i_le,
                         panels.perimeter, np.ascontiguousarray(Ainv), Ainv @ Bn,
                         G)
+
+
+@njit(cache=True, error_model="numpy")
+def _matrices(nodes, mid, nrm, tan, P, x16, w16, glx, glw):
+    """The compiled branch of :func:`body_matrices` in one pass: the same kernels
+    (singularities.self_matrices, anchor_potentials, dense_solve) and the same elementwise
+    formulas and BLAS products (np.dot is the BLAS NumPy's @ calls)."""
+    n = mid.shape[0]
+    An, At, Bn, Bt, S, TH = singularities.self_matrices(nodes, mid, nrm, tan)
+    i_le = np.argmin(nodes[:-1, 0])
+    c_le = mid[i_le]
+    anchor = c_le + 0.125 * P * nrm[i_le]
+    seg = c_le - anchor
+    G16 = x16.shape[0]
+    path = np.empty((G16, 2))
+    path_w = np.empty((G16, 2))
+    for g in range(G16):
+        f = 0.5 * (x16[g] + 1.0)
+        h = 0.5 * w16[g]
+        for k in range(2):
+            path[g, k] = anchor[k] + f * seg[k]
+            path_w[g, k] = h * seg[k]
+    phi_src, phi_bound = singularities.anchor_potentials(nodes, anchor, path, path_w, glx, glw)
+    G = 0.5 * np.eye(n) - TH
+    # unit rigid motions: dphi/dn = n_x, n_y, (r x n)_z with r from the body-frame origin
+    gm = np.empty((n, 3))
+    for i in range(n):
+        gm[i, 0] = nrm[i, 0]
+        gm[i, 1] = nrm[i, 1]
+        gm[i, 2] = mid[i, 0] * nrm[i, 1] - mid[i, 1] * nrm[i, 0]
+    Ainv = dense_solve(An, np.eye(n))
+    phi_rigid = dense_solve(G, np.dot(S, gm))
+    return (An, At, Bn, Bt, S, anchor, phi_src, phi_bound, path, path_w, phi_rigid, i_le,
+            Ainv, np.dot(Ainv, Bn), G)
+
+
+@njit(cache=True, error_model="numpy")
+def panel_arrays(nodes):
+    """body.geometry.Panels.from_nodes' arrays (mid, tangent, normal, length) compiled: the
+    same elementwise formulas."""
+    n = nodes.shape[0] - 1
+    mid = np.empty((n, 2))
+    tan = np.empty((n, 2))
+    nrm = np.empty((n, 2))
+    length = np.empty(n)
+    for k in range(n):
+        dx = nodes[k + 1, 0] - nodes[k, 0]
+        dy = nodes[k + 1, 1] - nodes[k, 1]
+        l = math.hypot(dx, dy)
+        length[k] = l
+        tan[k, 0] = dx / l
+        tan[k, 1] = dy / l
+        nrm[k, 0] = -(dy / l)
+        nrm[k, 1] = dx / l
+        mid[k, 0] = 0.5 * (nodes[k + 1, 0] + nodes[k, 0])
+        mid[k, 1] = 0.5 * (nodes[k + 1, 1] + nodes[k, 1])
+    return mid, tan, nrm, length
+
+
+def panels_of(nodes: np.ndarray, backend: str = "numba") -> Panels:
+    """Panels.from_nodes, by :func:`panel_arrays` unless ``backend="numpy"``."""
+    if backend == "numpy":
+        return Panels.from_nodes(nodes)
+    nodes = np.ascontiguousarray(nodes, dtype=float)
+    mid, tan, nrm, length = panel_arrays(nodes)
+    return Panels(nodes, mid, tan, nrm, length)
 
 
 # --------------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from ..body.kinematics import Pose
 from ..defaults import PAPER
 from ..flow import fused, wakepanel
 from ..flow import kutta as kutta_form
-from ..flow.bodymatrix import GL_W, GL_X
+from ..flow.bodymatrix import GL_W, GL_X, panels_of
 from ..flow.farfield import panels_velocity_far
 from ..flow.loads import dphi_dt, integrate_loads, pressure_and_loads, pressure_coefficient
 from ..flow.panel import (
@@ -186,7 +186,7 @@ class UnsteadyFlow:
             return
         self._contour = contour.copy()
         self.shape_version += 1
-        self.body_panels = Panels.from_nodes(contour)
+        self.body_panels = panels_of(contour, self.backend)
         self.mats: BodyMatrices = body_matrices(self.body_panels, self.backend)
 
     # -- phase 1 --------------------------------------------------------------------------

@@ -1,0 +1,119 @@
+"""The fused compiled step's figures (issue [rl] item 1), side by side in one run: a paper
+training case and the non-wake deforming step, fused (flow/fused.py), phase by phase
+(``sim.model.FUSED = False``, the compiled path before the fusion) and on the NumPy
+reference. ``python -m biofoil.studies.bench_step [--quick]`` prints the JSON.
+
+Each time is the minimum over repeats of the median of several timings; ``loadavg`` is
+/proc/loadavg before and after (a shared machine inflates the absolute times; the ratios
+are measured in the same run)."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from ..defaults import PAPER
+
+TARGETS = {"training_case_s": 0.15, "training_case_speedup_vs_numpy": 25.0,
+           "non_wake_deforming_step_us": 150.0}
+
+
+def _loadavg() -> str:
+    try:
+        with open("/proc/loadavg") as f:
+            return f.read().strip()
+    except OSError:
+        return ""
+
+
+def _best(fn, repeats: int, inner: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        ts = []
+        for _ in range(inner):
+            t = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t)
+        best = min(best, statistics.median(ts))
+    return best
+
+
+def _fused(on: bool):
+    from ..sim import model
+
+    model.FUSED = on
+
+
+def training_case(backend: str = "numba") -> float:
+    """Wall time [s] of one paper training case (700 steps, bench.training_cases')."""
+    from .bench import training_cases
+
+    return training_cases(1, backend=backend)
+
+
+def deforming_stepper(backend: str = "numba"):
+    """One step at M = 0 while the body deforms (bench.deforming_step's step): a callable."""
+    from ..body.kinematics import Pose
+    from ..body.vehicle import VertebraBody
+    from ..flow.wake import Wake
+    from ..sim.model import UnsteadyFlow
+
+    vb = VertebraBody(n_panels=PAPER.n_panels, backend=backend)
+    flow = UnsteadyFlow(vb.contour(0.0), np.array([PAPER.cg_c * vb.chord, 0.0]), PAPER.dt,
+                        PAPER.core_c * vb.chord, u_ref=1.0, backend=backend)
+    pose = Pose(0.0, 0.0, 0.0, -1.0, 0.0, 0.0)
+    angles = iter(np.radians(np.linspace(0.0, 20.0, 100_000)))
+
+    def one():
+        th = next(angles)
+        flow.set_shape(vb.contour(th))
+        flow.state.wake = Wake()
+        flow.state.phi_hist = []
+        flow.advance(flow.solve(PAPER.dt, pose, vb.contour_rate(th, 1.0)))
+
+    return one
+
+
+def bench_fused(quick: bool = False) -> dict:
+    """The figures (module docstring) as a JSON-ready dict."""
+    from ..sim import model
+
+    reps = 2 if quick else 3
+    was = model.FUSED
+    out: dict = {"loadavg_before": _loadavg(), "targets": TARGETS}
+    try:
+        _fused(True)
+        training_case()  # compile outside the timing
+        tc = {}
+        for name, on in (("fused_s", True), ("phases_s", False)):
+            _fused(on)
+            tc[name] = _best(training_case, reps, 1)
+        _fused(True)
+        tc["numpy_s"] = training_case("numpy")
+        tc["speedup_vs_numpy"] = tc["numpy_s"] / tc["fused_s"]
+        tc["phases_speedup_vs_numpy"] = tc["numpy_s"] / tc["phases_s"]
+        tc["fused_over_phases"] = tc["fused_s"] / tc["phases_s"]
+        out["training_case"] = tc
+        ds = {}
+        for name, on, backend in (("fused_us", True, "numba"), ("phases_us", False, "numba"),
+                                  ("numpy_us", True, "numpy")):
+            _fused(on)
+            one = deforming_stepper(backend)
+            one()
+            ds[name] = 1e6 * _best(one, reps, 3 if backend == "numpy" else 20)
+        ds["speedup_vs_numpy"] = ds["numpy_us"] / ds["fused_us"]
+        ds["fused_over_phases"] = ds["fused_us"] / ds["phases_us"]
+        out["deforming_step"] = ds
+    finally:
+        model.FUSED = was
+    out["loadavg_after"] = _loadavg()
+    return out
+
+
+if __name__ == "__main__":  # pragma: no cover - a command
+    import json
+    import sys
+
+    print(json.dumps(bench_fused("--quick" in sys.argv), indent=1))
