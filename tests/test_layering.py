@@ -12,6 +12,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "biofoil"
 # Layer of each top-level module or subpackage; a module may import only from its own layer
 # or below (lower number). The base (defaults, config, options, io) is below everything.
 LAYER = {"defaults": 0, "interrupts": 0, "config": 1, "options": 1, "io": 1, "schema": 1,
+         "netcdf": 1,
          "body": 2, "flow": 3, "sim": 4, "control": 5,
          "studies": 6, "apps": 7, "envs": 8, "__init__": 8, "__main__": 9}
 CORE = {"body", "flow"}          # numpy / scipy / numba only
@@ -20,6 +21,7 @@ EDGE_ONLY = {"matplotlib", "sklearn", "dask", "distributed", "typer", "rich", "x
              "gymnasium", "h5netcdf", "h5py", "pydantic"}
 EDGE_OK = {  # layer -> third-party packages it may import (lazily where heavy)
     "config": {"pydantic"}, "options": {"pydantic"}, "io": {"xarray", "h5netcdf", "h5py"},
+    "netcdf": {"xarray", "h5netcdf", "h5py"},
     "control": {"sklearn", "pydantic"}, "studies": {"dask", "distributed", "matplotlib",
                                                     "pydantic", "xarray"},
 }

@@ -28,11 +28,16 @@ def git_hash() -> str:
 
 def record_dataset(rec, case_dict: dict, status: str = "completed", message: str = ""):
     """An xarray.Dataset of a :class:`biofoil.sim.simulation.Record`."""
-    import xarray as xr
+    return record_sheet(rec, case_dict, status, message).to_xarray()
+
+
+def record_sheet(rec, case_dict: dict, status: str = "completed", message: str = ""):
+    """The same as a :class:`biofoil.netcdf.Sheet`, which :func:`write_atomic_netcdf` writes
+    as the same file without importing xarray."""
+    from .netcdf import Sheet
 
     a = rec.arrays()
-    coords = {"time": ("time", a["time"], {"units": "s", "long_name": "time"})}
-    ds = xr.Dataset(coords=coords)
+    ds = Sheet({"time": ("time", a["time"], {"units": "s", "long_name": "time"})})
     for k, (units, long) in STEP_VARS.items():
         ds[k] = ("time", a[k], {"units": units, "long_name": long})
     coef = rec.coefficients()
@@ -354,29 +359,15 @@ def write_csv_atomic(path: str | Path, fieldnames, rows, **writer_options) -> Pa
 
 
 def write_atomic_netcdf(ds, path: str | Path) -> Path:
-    """Write ``ds`` to ``path`` as NetCDF (h5netcdf) atomically (:func:`atomic_path`). The
+    """Write ``ds`` (an xarray.Dataset or a :class:`biofoil.netcdf.Sheet`) to ``path`` as
+    NetCDF (h5netcdf) atomically (:func:`atomic_path`). The
     file is made in memory and written by plain file calls: HDF5 never writes to the disk
     itself, so a full disk is one :class:`WriteError` (HDF5 failing mid-file used to crash
     the interpreter at exit)."""
-    return write_bytes_atomic(path, netcdf_bytes(ds), ".nc")
+    from .netcdf import Sheet, netcdf_bytes
 
-
-def netcdf_bytes(ds) -> bytes:
-    """``ds`` as the bytes of a NetCDF-4 file (h5netcdf), made in memory. The store is opened
-    with HDF5's own lock: ``ds.to_netcdf()`` to memory asks a running Dask client for a lock
-    named after its buffer, which the scheduler does not know."""
-    import io
-
-    from xarray.backends import H5NetCDFStore
-    from xarray.backends.locks import HDF5_LOCK
-
-    buf = io.BytesIO()
-    store = H5NetCDFStore.open(buf, mode="w", lock=HDF5_LOCK)
-    try:
-        ds.dump_to_store(store)
-    finally:
-        store.close()
-    return buf.getvalue()
+    data = ds.to_bytes() if isinstance(ds, Sheet) else netcdf_bytes(ds)
+    return write_bytes_atomic(path, data, ".nc")
 
 
 def save_figure(fig, path: str | Path, **savefig_options) -> Path:

@@ -57,7 +57,7 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
         max_panels: int | None = typer.Option(None, "--max-panels", help=MAX_PANELS_HELP)):
     """Run a case file and write its NetCDF time history."""
     from ..config import ConfigError, FreeCase, NavCase, load_case
-    from ..io import record_dataset, summary, write_atomic_netcdf
+    from ..io import record_sheet, summary, write_atomic_netcdf
     from ..options import check_cost, limit
     from ..sim.freeswim import make_vehicle, run_free
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted, make_flow, run_case
@@ -91,7 +91,7 @@ def run(out: Out, case_file: Path = typer.Argument(..., help="TOML case file"),
     except SimulationInterrupted as exc:  # Ctrl-C or SIGTERM: keep what was computed
         rec, status, message, stop = exc.record, "interrupted", str(exc), exc
     t_sim = out.elapsed() - t_sim
-    write_atomic_netcdf(record_dataset(rec, case.model_dump(mode="json"), status, message),
+    write_atomic_netcdf(record_sheet(rec, case.model_dump(mode="json"), status, message),
                         output)
     summ = summary(rec, status, message)
     out.detail(f"{status}: {summ['steps_recorded']} recorded steps in {t_sim:.2f} s wall")

@@ -128,7 +128,7 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
     import warnings
 
     from ..control.navigation import prepare_case
-    from ..io import directory_lock, record_dataset, write_atomic_netcdf
+    from ..io import directory_lock, record_sheet, write_atomic_netcdf
     from ..options import check_cost, limit
     from ..sim.simulation import SimulationDiverged, SimulationInterrupted
     from .plotting import navigation_plots
@@ -154,9 +154,9 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
                 res = out.progress(nc.run, f"navigate {case_file.name} (path fraction)")
             except (SimulationDiverged, SimulationInterrupted) as exc:  # keep what it computed
                 stopped = isinstance(exc, SimulationInterrupted)
-                write_atomic_netcdf(record_dataset(exc.record, case.model_dump(mode="json"),
-                                                   "interrupted" if stopped else "diverged",
-                                                   str(exc)), traj)
+                write_atomic_netcdf(record_sheet(exc.record, case.model_dump(mode="json"),
+                                                 "interrupted" if stopped else "diverged",
+                                                 str(exc)), traj)
                 if stopped:
                     interrupted(exc, f"partial trajectory written to {traj}")
                 fail(f"{exc} (partial trajectory written to {traj})", 3)
@@ -165,8 +165,8 @@ def navigate(out: Out, case_file: Path = typer.Argument(..., help="Navigation ca
         for t, cmd in zip(res.t_sample, res.commands_deg, strict=True):
             out.detail(f"t = {t:7.3f} s: command theta_TE -> {cmd:+7.2f} deg")
         summ = nc.summary(res)
-        write_atomic_netcdf(record_dataset(res.record, case.model_dump(mode="json"),
-                                           "completed", ""), traj)
+        write_atomic_netcdf(record_sheet(res.record, case.model_dump(mode="json"),
+                                         "completed", ""), traj)
         navigation_plots(res, case, output, title=case_file.stem)
         write(output / "summary.json", json_text(summ, indent=1))
     out.detail(f"simulated {summ['duration_s']:.2f} s, {summ['n_commands']} controller calls")

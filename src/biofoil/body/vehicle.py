@@ -22,7 +22,6 @@ from functools import cached_property
 
 import numpy as np
 from numba import njit
-from scipy.interpolate import CubicSpline
 
 from ..defaults import PAPER, check_n_panels
 from .geometry import GeometryError, naca4_thickness
@@ -36,6 +35,45 @@ def ramp5(xi: np.ndarray) -> np.ndarray:
     value, slope and curvature continuous at both ends."""
     x = np.clip(xi, 0.0, 1.0)
     return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
+
+
+def spline_operators(x: np.ndarray, s: np.ndarray,
+                     scipy: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(value, derivative) matrices (len(s), len(x)) of the not-a-knot cubic spline through
+    knots ``x`` (increasing) at points ``s`` in [x[0], x[-1]]: scipy's CubicSpline(x, eye)
+    to round-off, without importing scipy.interpolate (a third of a one-step run's start-up;
+    issue [rl] 3). With ``scipy`` (the NumPy reference's skin) or fewer than 4 knots:
+    CubicSpline itself."""
+    n = len(x)
+    if scipy or n < 4:
+        from scipy.interpolate import CubicSpline
+
+        sp = CubicSpline(x, np.eye(n))
+        return np.ascontiguousarray(sp(s)), np.ascontiguousarray(sp(s, 1))
+    dx = np.diff(x)
+    slope = np.diff(np.eye(n), axis=0) / dx[:, None]           # (n - 1, n): data = eye
+    A = np.zeros((n, n))
+    b = np.zeros((n, n))
+    i = np.arange(1, n - 1)
+    A[i, i] = 2.0 * (dx[:-1] + dx[1:])
+    A[i, i + 1] = dx[:-1]
+    A[i, i - 1] = dx[1:]
+    b[1:-1] = 3.0 * (dx[1:, None] * slope[:-1] + dx[:-1, None] * slope[1:])
+    d = x[2] - x[0]                                             # not-a-knot ends
+    A[0, 0], A[0, 1] = dx[1], d
+    b[0] = ((dx[0] + 2.0 * d) * dx[1] * slope[0] + dx[0] ** 2 * slope[1]) / d
+    d = x[-1] - x[-3]
+    A[-1, -1], A[-1, -2] = dx[-2], d
+    b[-1] = (dx[-1] ** 2 * slope[-2] + (2.0 * d + dx[-1]) * dx[-2] * slope[-1]) / d
+    m = np.linalg.solve(A, b)                                   # knot slopes (n, n)
+    k = np.clip(np.searchsorted(x, s, side="right") - 1, 0, n - 2)
+    t = (m[:-1] + m[1:] - 2.0 * slope) / dx[:, None]
+    c0, c1 = t / dx[:, None], (slope - m[:-1]) / dx[:, None] - t
+    z = (s - x[k])[:, None]
+    y0 = np.eye(n)[k]
+    val = ((c0[k] * z + c1[k]) * z + m[k]) * z + y0
+    der = (3.0 * c0[k] * z + 2.0 * c1[k]) * z + m[k]
+    return np.ascontiguousarray(val), np.ascontiguousarray(der)
 
 
 @dataclass(frozen=True)
@@ -88,10 +126,8 @@ class VertebraBody:
     def _spline_operators(self) -> tuple[np.ndarray, np.ndarray]:
         """The not-a-knot cubic spline through the vertebra ends is linear in their
         coordinates: (value, derivative) matrices from the joints to the skin stations."""
-        s_j = np.linspace(0.0, 1.0, self.n_vertebrae + 1)
-        sp = CubicSpline(s_j, np.eye(len(s_j)))
-        s = self._stations
-        return np.ascontiguousarray(sp(s)), np.ascontiguousarray(sp(s, 1))
+        return spline_operators(np.linspace(0.0, 1.0, self.n_vertebrae + 1), self._stations,
+                                scipy=self.backend == "numpy")
 
     @cached_property
     def _contours(self) -> dict:

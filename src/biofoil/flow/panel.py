@@ -25,7 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import lu_solve
 
 from ..body.geometry import Panels
 from ..defaults import wrap_angle
@@ -38,6 +37,7 @@ from .bodymatrix import (
     SteadySolution,
     angle_integral,
     body_matrices,
+    lu_solve,
     steady_solve,
 )
 from .singularities import (

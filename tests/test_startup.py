@@ -1,0 +1,43 @@
+"""Start-up of a one-step run (issue [rl] 3): what `biofoil run` leaves out (xarray, pandas,
+Dask, scipy.interpolate, scipy's LAPACK wrappers of the reference) and the spline operators
+that replace scipy.interpolate on the vehicle's skin. No timings (bench measures them)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from biofoil.body.vehicle import spline_operators
+from biofoil.studies.bench import STARTUP_CASE
+
+
+@pytest.mark.parametrize("nv", [2, 3, 4, 10, 20, 37])
+def test_spline_operators_are_cubicsplines(nv):
+    x = np.linspace(0.0, 1.0, nv + 1)
+    s = np.concatenate([0.5 * (1 - np.cos(np.linspace(0, np.pi, 31))), x])
+    sp = CubicSpline(x, np.eye(nv + 1))
+    val, der = spline_operators(x, s)
+    np.testing.assert_allclose(val, sp(s), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(der, sp(s, 1), rtol=0, atol=1e-13 * nv)
+
+
+def test_one_step_run_imports_no_heavy_package(tmp_path):
+    case = tmp_path / "one.toml"
+    case.write_text(STARTUP_CASE)
+    code = ("import sys, json\nfrom biofoil.apps.cli import main\ntry:\n"
+            f"    main(['run', {str(case)!r}, '-o', {str(tmp_path / 'o.nc')!r}, '-q'])\n"
+            "except SystemExit as e:\n    assert not e.code, e.code\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('xarray', 'pandas', 'dask', 'matplotlib', 'sklearn') or m in "
+            "('scipy.interpolate', 'scipy.optimize'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "o.nc", engine="h5netcdf") as ds:
+        assert ds.sizes["time"] == 1 and ds.attrs["status"] == "completed"
