@@ -118,6 +118,7 @@ def test_other_options_in_the_directory_exit_2(quick):
     (["--seed", "abc"], "--seed"),
     (["--workers", "-2"], "--workers"),
     (["--scheduler", "nowhere"], "--scheduler"),
+    (["--still-water", "--no-street"], "--no-street"),
 ])
 def test_bad_options_exit_2(tmp_path, args, needle):
     d = tmp_path / "out"

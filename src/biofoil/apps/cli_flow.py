@@ -30,6 +30,8 @@ def street(out: Out, output: Path = typer.Option(..., "-o", "--output",
                                       "the benchmark's numbers"),
            still: bool = typer.Option(False, "--still-water", help="No current (the street "
                                       "alone in water at rest): the harness check"),
+           no_street: bool = typer.Option(False, "--no-street", help="No street (the current "
+                                          "alone): the control experiment"),
            workers: int | None = typer.Option(None, "--workers",
                                               help="Local processes (default: all cores; 0 = "
                                                    "serial in this process)"),
@@ -49,7 +51,7 @@ def street(out: Out, output: Path = typer.Option(..., "-o", "--output",
     from .cli_swim import study_stopped
 
     spec, names = sb.check_options(controllers, episodes, seed, quick, workers, scheduler,
-                                   current=not still)
+                                   current=not still, street=not no_street)
     check_writable(output, directory=True)
     opts = sb.options_record(spec, names, episodes, seed)
     if output.is_dir():
@@ -65,7 +67,8 @@ def street(out: Out, output: Path = typer.Option(..., "-o", "--output",
                f"on {where}")
     cmd = (f"biofoil benchmark street --controllers {','.join(names)} --episodes {episodes} "
            f"--seed {seed}" + (" --quick" if quick else "") + (" --still-water" if still
-                                                               else ""))
+                                                               else "")
+           + (" --no-street" if no_street else ""))
     client, locked = None, False
     try:
         client = batch.connect(scheduler)

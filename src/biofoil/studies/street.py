@@ -38,7 +38,8 @@ class StreetSpec:
     """The benchmark's flow, vehicle and geometry (lengths in chords c = ``chord``).
 
     The water flows at U = ``speed`` / ``speed_ratio`` along +x (``current`` false: still
-    water, the harness's check without a current). The street: von Karman, along +x, its
+    water, the harness's check without a current; ``street`` false: no street, the control
+    experiment). The street: von Karman, along +x, its
     spacing a = ``spacing_c`` c, row distance b = ``row_ratio`` a (Karman's stable 0.281),
     circulation set so that Lamb's drift relative to the water is ``drift_ratio`` U, ``count``
     vortices a row, centred on y = 0 and shifted along x by the episode's phase. The start
@@ -48,6 +49,7 @@ class StreetSpec:
     speed: float = 0.8            # V, through the water (the speed loop's target) [m/s]
     speed_ratio: float = 0.8      # V / U (Gunnarson's)
     current: bool = True
+    street: bool = True           # false: the current alone (the control experiment)
     chord: float = PAPER.chord
     spacing_c: float = 8.5        # a / c
     row_ratio: float = 0.281      # b / a
@@ -167,7 +169,7 @@ def case_dict(spec: StreetSpec, ep: Episode) -> dict:
     vehicle at the start heading for the target at V through the water, the tail-beat gait
     with ITTC-57 drag and the speed loop at V, the street (and the current)."""
     heading = math.degrees(math.atan2(ep.target[1] - ep.start[1], ep.target[0] - ep.start[0]))
-    flow = {"street": street_table(spec, ep)}
+    flow = {"street": street_table(spec, ep)} if spec.street else {}
     if spec.current:
         flow["current"] = [spec.flow_speed, 0.0]
     t_max = time_limit(spec, ep)
@@ -309,7 +311,7 @@ def _safe(name: str) -> str:
 
 def check_options(controllers: str, episodes_n: int, seed: int, quick: bool = False,
                   workers: int | None = None, scheduler: str | None = None,
-                  current: bool = True) -> tuple[StreetSpec, list[str]]:
+                  current: bool = True, street: bool = True) -> tuple[StreetSpec, list[str]]:
     """The spec and controllers from ``biofoil benchmark street``'s options, or a one-line
     ConfigError naming the option (before anything is written); every controller is built
     once on a first episode's case."""
@@ -333,7 +335,10 @@ def check_options(controllers: str, episodes_n: int, seed: int, quick: bool = Fa
         batch.check_scheduler(scheduler)
     except ValueError as exc:  # a bad address, Dask missing
         raise ConfigError(str(exc)) from None
-    spec = StreetSpec(current=current, **(QUICK if quick else {}))
+    if not (current or street):
+        raise ConfigError("--still-water and --no-street: nothing would move the water; "
+                          "give one of them at most")
+    spec = StreetSpec(current=current, street=street, **(QUICK if quick else {}))
     ep = episodes(spec, seed, 1)[0]
     case = parse_case(case_dict(spec, ep), "street episode 0")
     for s in names:

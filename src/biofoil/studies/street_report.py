@@ -114,11 +114,12 @@ def markdown(summ: dict) -> str:
     lines = ["# Street benchmark", "",
              f"{summ['episodes']} episodes per controller, seed {summ['seed']}; V = "
              f"{sp['speed']:g} m/s through the water, U = {summ['flow_speed']:g} m/s "
-             f"({'current on' if sp['current'] else 'still water'}), street a = "
-             f"{sp['spacing_c']:g} c, b = {sp['row_ratio']:g} a, Gamma = "
-             f"{summ['circulation']:.3g} m^2/s; start and target {sp['width_c']:g} c across, "
+             f"({'current on' if sp['current'] else 'still water'}), "
+             + (f"street a = {sp['spacing_c']:g} c, b = {sp['row_ratio']:g} a, Gamma = "
+                f"{summ['circulation']:.3g} m^2/s" if sp["street"] else "NO street")
+             + f"; start and target {sp['width_c']:g} c across, "
              f"{sp['angle_deg']:g} deg from downstream; success within {sp['success_c']:g} c.",
-             "Diverged: the run stopped on a solver failure (a street vortex at the "
+             "", "Diverged: the run stopped on a solver failure (a street vortex at the "
              "trailing edge: the unsteady Kutta condition has no real root); it counts as a "
              "failure unless the vehicle had arrived, and the last column leaves out the "
              "episodes lost before the arrival.",
@@ -167,7 +168,7 @@ def write_figure(spec, recs: list, summ: dict, path: Path) -> Path:
                              constrained_layout=True)
     c = spec.chord
     eps = list(dict.fromkeys(ep for _, ep, _ in recs))
-    if eps:
+    if eps and spec.street:
         from types import SimpleNamespace
 
         st = street_table(spec, eps[0])
@@ -177,7 +178,7 @@ def write_figure(spec, recs: list, summ: dict, path: Path) -> Path:
             kind=st["kind"]))
     box = _extent(spec, eps, recs)
     for ax, name in zip(axes, names, strict=False):
-        if eps:
+        if eps and spec.street:
             ax.scatter(vort[:, 0] / c, vort[:, 1] / c, s=30, c=np.where(vort[:, 2] > 0, "tab:red",
                        "tab:blue"), alpha=0.35, zorder=1, label="street at t = 0 (episode 0)")
         for cc, ep, rec in recs:
