@@ -11,7 +11,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from biofoil.body.vehicle import spline_operators
-from biofoil.studies.bench import STARTUP_CASE
+from biofoil.studies.bench_load import STARTUP_CASE
 
 
 @pytest.mark.parametrize("nv", [2, 3, 4, 10, 20, 37])
