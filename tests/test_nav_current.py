@@ -270,3 +270,23 @@ def test_gym_env_in_a_current_observes_the_inertial_state():
     assert r == pytest.approx(-abs(e) / C, abs=1e-6)            # no rate: the error alone
     assert info["error_c"] == pytest.approx(abs(e) / C, abs=1e-12)
     assert obs[3] == pytest.approx(math.hypot(ist.u, ist.v) / C, rel=1e-6)
+
+
+def test_los_pid_settles_on_a_straight_path_at_the_crab_angle():
+    """Closed loop (the paper's panels and dt: the 20-panel, 0.01 s vehicle limit-cycles on
+    long paths, in still water too): across a steady 0.15 m/s current the vehicle comes onto
+    the path and swims through the water at the crab angle asin(C_perp / V) off it."""
+    case = parse_case({"waypoints": {"points": [[0.0, 0.0], [-10.0 * C, 0.0]]},
+                       "initial": {"speed": 1.0}, "output": {"n_snapshots": 0},
+                       "navigation": {"controller": "los-pid"},
+                       "flow": {"current": [0.0, 0.15]}})
+    res = _fly(case, 6.0)
+    a = res.record.arrays()
+    t, uw, vw = a["time"], a["u"], a["v"] - 0.15
+    m = (t > 4.0) & (t < 5.0)
+    off = np.angle(np.exp(1j * (np.arctan2(vw, uw) - math.pi)))     # water course - path
+    crab = np.arcsin(0.15 / np.hypot(uw, vw))
+    assert res.completed
+    assert abs(np.degrees(np.mean(off[m] - crab[m]))) < 0.1
+    assert np.degrees(np.mean(crab[m])) > 7.0                        # not a trivial angle
+    assert abs(np.mean(a["y"][m])) < 0.002 * C
