@@ -253,7 +253,8 @@ class UnsteadyFlow:
         # the two angles NumPy computes (fused.py): the TE bisector and the wedge's sector
         e_bis = pan.te_bisector()
         bis = float(np.arctan2(e_bis[1], e_bis[0]))
-        wedge = float(np.arccos(np.clip(-pan.tangent[-1] @ pan.tangent[0], -1.0, 1.0)))
+        # np.clip's value without its call (a scalar: the same number)
+        wedge = float(np.arccos(min(max(-pan.tangent[-1] @ pan.tangent[0], -1.0), 1.0)))
         half_ext = np.pi - 0.5 * wedge - WAKE_MARGIN
         g = st.guess_body
         gd, gt = (0.0, 0.0) if g is None else (float(g[0]), float(g[1] + pose.theta))
