@@ -33,11 +33,10 @@ Observation (float32, shape (8,); lengths in chords c, clipped to the space's bo
 ====  =========================================================================  ===========
 
 The look-ahead point is the path point V * lookahead_s further along the path (in arc length)
-than the closest point, or the path end (line-of-sight guidance). In a [flow] current the
-positions, V (3), the path error and the end test are inertial (sim.water.inertial_state), the
-look-ahead's V is the speed through the water. The paper's point (the one
+than the closest point, or the path end (line-of-sight guidance). The paper's point (the one
 whose coordinate along the nose is V * Delta_T) is not used: its forward coordinate is fixed
-by construction and would carry no information.
+by construction and would carry no information. In a [flow] current X, V (3), e and the end
+test are inertial (sim.water.inertial_state), the look-ahead's V is through the water.
 
 Action: Box([-1], [1]) float32; a * max_te is the trailing-edge command. With ramp="smooth"
 (the default, as ``navigation.navigate``) it is reached from the present angle, rate and
