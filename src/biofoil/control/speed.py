@@ -11,7 +11,8 @@ speed figures of a run.
 
       f = f_ref [1 + kp e + ki int e dt],   e = (U* - U_cyc) / U*,
 
-  U* the target speed, U_cyc the mean speed of the centre of mass over the last gait period
+  U* the target speed, U_cyc the mean speed of the centre of mass (through the water: the
+  swimmer's state, relative to the water in a [flow] current) over the last gait period
   (a moving average over one period: it removes the beat's oscillation, at twice the beat
   frequency for a symmetric tail-beat, and its harmonics), f_ref the case's gait frequency.
   The gains are dimensionless because the cruise speed is nearly proportional to the
@@ -217,7 +218,9 @@ def turn_lead(st, lead: float):
 
 def speed_figures(a: dict, target: float | None, transient_s: float = TRANSIENT_S,
                   band: float = SPEED_BAND) -> dict:
-    """The speed history's figures of a navigation record (FreeRecord.arrays() ``a``):
+    """The speed history's figures of a navigation record (FreeRecord.arrays() ``a``; in a
+    current made water-relative first, control.water_nav.water_arrays, as NavResult.summary
+    does):
     ``speed_target`` [m/s]; over the gait cycles that start after ``transient_s`` [s], the
     cycle-mean speed error (U_cyc - U*) / U* as ``speed_error_max_pct`` (largest magnitude),
     ``speed_error_rms_pct`` and ``speed_error_mean_pct`` [%]; ``speed_settled_s`` [s], the
