@@ -8,6 +8,7 @@ import os
 import subprocess
 import tempfile
 from contextlib import contextmanager, suppress
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +17,9 @@ from . import __version__
 from .schema import ENERGY_VARS, FIELD_VARS, FLOW_VARS, STEP_VARS, SWIM_VARS
 
 
+@cache
 def git_hash() -> str:
-    """The package's git commit if it runs from a checkout, else "unknown"."""
+    """The package's git commit if it runs from a checkout, else "unknown" (asked once)."""
     try:
         out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                              text=True, timeout=5, cwd=Path(__file__).resolve().parent)
