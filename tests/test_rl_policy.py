@@ -104,3 +104,26 @@ def test_sb3_export_matches_the_deterministic_action(tmp_path):
     want, _ = model.predict(obs, deterministic=True)
     np.testing.assert_allclose(pol.act(obs), want, rtol=0, atol=1e-5)
     json.loads((pol.save(tmp_path / "x.json")).read_text())
+
+
+@pytest.mark.parametrize("current", [None, [0.0, 0.15]])
+def test_controller_vector_is_the_envs_observation(current):
+    """The "rl" controller sees, from navigate()'s observation, the vector WaypointEnv gives
+    the policy in training (one implementation, control.rl.features), in still water and in
+    a current."""
+    from biofoil.control.water_nav import observation
+    from biofoil.envs import WaypointEnv
+
+    case = {"body": {"n_panels": 16}, "solver": {"dt": 0.01}}
+    if current:
+        case["flow"] = {"current": current}
+    env = WaypointEnv(case, control_interval_s=0.05)
+    obs, _ = env.reset(seed=4)
+    ctrl = RlController(Policy([(np.zeros((1, 8)), np.zeros(1), "identity")]), 1.0)
+    sw = env.swimmer
+    nav = lambda: observation(sw, env.path, env._s_hint, 1.0, sw.state.theta, 0.0, 0.05)  # noqa: E731
+    np.testing.assert_allclose(ctrl.vector(nav()), obs, rtol=0, atol=1e-6)
+    for a in (0.6, -0.2, 0.9):
+        obs, *_ = env.step([a])
+        np.testing.assert_allclose(ctrl.vector(nav()), obs, rtol=0, atol=1e-6)
+    assert abs(obs[6]) > 0.01        # the rate component is exercised

@@ -80,8 +80,9 @@ from gymnasium import spaces
 
 from ..config import ConfigError, FreeCase, NavCase, parse_case
 from ..control.navigation import Path2D, PathError
+from ..control.rl import OBS_HIGH, OBS_LOW, features
 from ..control.speed import steering_room
-from ..defaults import PAPER, wrap_angle
+from ..defaults import PAPER
 from ..sim.water import inertial_state
 from . import gym_paths
 from .gym_paths import PATH_FAMILIES, random_path, value_range
@@ -93,8 +94,7 @@ RAMPS = ("smooth", "interval", "max-rate")
 
 OBS_NAMES = ("cross_track_c", "ahead_x_c", "ahead_y_c", "speed_c", "heading_error_pi",
              "theta_te", "theta_te_rate", "yaw_rate_pi")
-_OBS_HIGH = np.array([10, 10, 10, 10, 1, 1, 1, 2], dtype=np.float32)
-_OBS_LOW = np.array([-10, -10, -10, 0, -1, -1, -1, -2], dtype=np.float32)
+_OBS_LOW, _OBS_HIGH = OBS_LOW, OBS_HIGH     # control.rl: the table above, one definition
 
 
 class WaypointEnv(gym.Env):
@@ -341,15 +341,10 @@ class WaypointEnv(gym.Env):
         sw, c, p = self.swimmer, self.chord, self.path
         st, X = inertial_state(sw), self._xy()
         V, V_w = float(np.hypot(st.u, st.v)), float(np.hypot(sw.state.u, sw.state.v))
-        fwd = np.array([-math.cos(st.theta), -math.sin(st.theta)])   # the nose direction
-        ey = np.array([-math.sin(st.theta), math.cos(st.theta)])     # body y_b (starboard)
         self._e = self.cross_track()
-        self._target = tgt = p.point(min(p.length, self._s_hint + V_w * self.lookahead_s))
-        T = p.tangent(self._s_hint)
-        herr = -wrap_angle(math.atan2(T[1], T[0]) - math.atan2(fwd[1], fwd[0]))
-        max_te, max_rate = self._limits()
-        o = [self._e / c, (tgt - X) @ fwd / c, (tgt - X) @ ey / c, V / c, herr / math.pi,
-             bias_now(sw) / max_te, self._rate / max_rate, -st.omega / math.pi]
+        self._target = p.point(min(p.length, self._s_hint + V_w * self.lookahead_s))
+        o = features(X, st.theta, st.omega, V, V_w, p, self._s_hint, self._e,
+                     self.lookahead_s, bias_now(sw), self._rate, self._limits(), c)
         if self.propulsion is not None:
             o.append(self.propulsion.level(sw.gait.osc.frequency(sw.t)))
         if self._reader is not None:   # the lateral line's Cp at the latest solved instant
