@@ -5,7 +5,11 @@ reference. ``python -m biofoil.studies.bench_step [--quick]`` prints the JSON.
 
 Each time is the minimum over repeats of the median of several timings; ``loadavg`` is
 /proc/loadavg before and after (a shared machine inflates the absolute times; the ratios
-are measured in the same run)."""
+are measured in the same run). The ``*_cpu_s`` figures are the process's CPU time, which a
+busy machine stretches less than the wall time; run with OPENBLAS_NUM_THREADS=1 and
+NUMBA_NUM_THREADS=1 on a busy machine, or the NumPy reference's BLAS threads wait for the
+busy cores and its ratio comes out inflated (measured: 28.6 x by wall time, 14-16 x
+single-threaded by CPU time, the same code under the same load)."""
 
 from __future__ import annotations
 
@@ -53,6 +57,14 @@ def training_case(backend: str = "numba") -> float:
     return training_cases(1, backend=backend)
 
 
+def training_case_cpu(backend: str = "numba") -> float:
+    """The process's CPU time [s] over one training case (all its threads: a busy machine
+    stretches the wall time, less so this)."""
+    c = time.process_time()
+    training_case(backend)
+    return time.process_time() - c
+
+
 def deforming_stepper(backend: str = "numba"):
     """One step at M = 0 while the body deforms (bench.deforming_step's step): a callable."""
     from ..body.kinematics import Pose
@@ -90,8 +102,14 @@ def bench_fused(quick: bool = False) -> dict:
         for name, on in (("fused_s", True), ("phases_s", False)):
             _fused(on)
             tc[name] = _best(training_case, reps, 1)
+        for name, on in (("fused_cpu_s", True), ("phases_cpu_s", False)):
+            _fused(on)
+            tc[name] = min(training_case_cpu() for _ in range(reps))
         _fused(True)
         tc["numpy_s"] = training_case("numpy")
+        tc["numpy_cpu_s"] = training_case_cpu("numpy") if not quick else None
+        if tc["numpy_cpu_s"]:
+            tc["cpu_speedup_vs_numpy"] = tc["numpy_cpu_s"] / tc["fused_cpu_s"]
         tc["speedup_vs_numpy"] = tc["numpy_s"] / tc["fused_s"]
         tc["phases_speedup_vs_numpy"] = tc["numpy_s"] / tc["phases_s"]
         tc["fused_over_phases"] = tc["fused_s"] / tc["phases_s"]
