@@ -6,7 +6,7 @@ of a millisecond waits milliseconds; the self-propelled mission took 2.65 x as l
 core busy on two threads, 1.18 x on one. Hence the default, ``BIOFOIL_THREADS=auto``:
 
 - serial below :data:`AUTO_MIN_WORK` pair interactions, where the pool buys nothing even on
-  an idle machine (measured: the table in docs/performance.md);
+  an idle machine (docs/performance.md, "Threading");
 - above it, parallel only while another core is idle: the CPU time the machine spent busy
   (``/proc/stat``) less this process's own (``os.times``), sampled at most every
   :data:`SAMPLE_S` seconds, leaves at least :data:`MIN_SPARE` of a core to spare beside the
@@ -31,7 +31,8 @@ PARALLEL_MIN_WORK = 200_000
 """Pair interactions below which no kernel runs in parallel: waking the pool costs more."""
 AUTO_MIN_WORK = 1_500_000
 """The default's serial/parallel crossover [pair interactions] (a wake of about 1,200
-vortices acting on itself), measured in free swims: docs/performance.md."""
+vortices acting on itself), set from the idle-machine figures in docs/performance.md: the
+mission's 4e5 pairs gained nothing from two threads."""
 AUTO_MIN_PANEL_WORK = 200_000
 """The same for the panels acting on the wake [panel-point pairs]: a pair costs about 20
 blob pairs (a log and an arctangent), so 200,000 of them (40 panels on a wake of 5,000) lie
