@@ -31,6 +31,7 @@ from .cli_output import (
 from .cli_output import setup as _setup  # noqa: F401 (tests route warnings through cli._setup)
 from .cli_paper import paper
 from .cli_pipeline import errormap, navigate, sweep, train, train_forward, tune
+from .cli_rl import rl_train
 from .cli_swim import swimmap
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -285,6 +286,7 @@ def demo(out: Out, output: Path = typer.Option(Path("biofoil-demo"), "-o", "--ou
 for _cmd in (run, validate, plot, bench, sweep, navigate, train, train_forward, tune, errormap,
              demo, paper, swimmap):
     app.command()(_cmd)
+app.command("rl-train")(rl_train)  # apps.cli_rl (the [rl] extra)
 app.add_typer(benchmark_app, name="benchmark")  # `biofoil benchmark street` (cli_flow)
 
 
