@@ -77,8 +77,9 @@ def test_proc_stat_reads_where_it_exists():
 
 
 def test_modes_agree_bit_for_bit():
-    """Serial, auto and all give the same velocities (the choice never changes a result),
-    above every threshold."""
+    """Serial, auto and all give the same blob velocities bit for bit, above every threshold
+    (the default's choice never changes a result); the exact panels kernel stays serial under
+    auto, and its parallel variant (all) differs in the last bit only."""
     rng = np.random.default_rng(3)
     m = 1300
     pos, g = rng.normal(size=(m, 2)), rng.normal(size=m)
@@ -94,7 +95,9 @@ def test_modes_agree_bit_for_bit():
                         sg.panels_velocity(nodes, sigma, gamma, pts)))
     finally:
         th.set_mode()
-    for b, p in got[1:]:
-        assert np.array_equal(b, got[0][0]) and np.array_equal(p, got[0][1])
+    for b, _ in got[1:]:  # the blobs: bit for bit in every mode
+        assert np.array_equal(b, got[0][0])
+    assert np.array_equal(got[2][1], got[0][1])  # the exact panels: serial under auto
+    np.testing.assert_allclose(got[1][1], got[0][1], rtol=1e-14, atol=1e-15)  # all: 1 ulp
     assert np.allclose(got[0][0], sg.blob_velocity_np(pos, g, 0.01, pos), rtol=1e-9,
                        atol=1e-9)

@@ -16,8 +16,10 @@ core busy on two threads, 1.18 x on one. Hence the default, ``BIOFOIL_THREADS=au
 pool's size) runs every kernel above :data:`PARALLEL_MIN_WORK` in parallel whatever the load
 (the behaviour before). Read once, at the first kernel call; :func:`set_mode` changes it.
 One process's pool of one thread (``numba.set_num_threads(1)``, as sweep workers set) is
-always serial. The serial and parallel variants give bit-identical results (each target's
-sum runs in the same order in both), so the choice never changes a result.
+always serial. The blob kernel's serial and parallel variants give bit-identical results
+(each target's sum runs in the same order in both), so the default's choice never changes a
+result; the exact panels kernel, whose variants differ in the last bit, stays serial under
+``auto`` (:data:`AUTO_MIN_PANEL_WORK`).
 
 Core module: the standard library only (numba is asked for its thread count lazily).
 """
@@ -33,10 +35,11 @@ AUTO_MIN_WORK = 1_500_000
 """The default's serial/parallel crossover [pair interactions] (a wake of about 1,200
 vortices acting on itself), set from the idle-machine figures in docs/performance.md: the
 mission's 4e5 pairs gained nothing from two threads."""
-AUTO_MIN_PANEL_WORK = 200_000
-"""The same for the panels acting on the wake [panel-point pairs]: a pair costs about 20
-blob pairs (a log and an arctangent), so 200,000 of them (40 panels on a wake of 5,000) lie
-well above the blobs' crossover."""
+AUTO_MIN_PANEL_WORK = None
+"""The same for the exact panels kernel (non-lifting bodies' wakes, field grids): None, never
+under ``auto``. Its serial and parallel variants differ in the last bit (1 ulp on a third of
+the points), and the default's results must not depend on the machine's load; ``all`` runs it
+in parallel from :data:`PARALLEL_MIN_WORK` on, as before."""
 SAMPLE_S = 0.5
 """How often the default looks at the machine's load [s]."""
 MIN_SPARE = 0.75
@@ -139,7 +142,7 @@ def set_mode(text: str | None = None) -> str:
     return mode
 
 
-def parallel(work: int, auto_min_work: int = AUTO_MIN_WORK) -> bool:
+def parallel(work: int, auto_min_work: int | None = AUTO_MIN_WORK) -> bool:
     """Whether a kernel of ``work`` pair interactions runs in parallel now
     (:func:`use_parallel` with this process's mode, pool size and load; ``auto_min_work``:
     the kernel's crossover, :data:`AUTO_MIN_WORK` for the blobs, :data:`AUTO_MIN_PANEL_WORK`
@@ -151,6 +154,8 @@ def parallel(work: int, auto_min_work: int = AUTO_MIN_WORK) -> bool:
     import numba
 
     mode = _STATE["mode"]
+    if mode == "auto" and auto_min_work is None:
+        return False
     spare = _STATE["monitor"]() if mode == "auto" and work >= auto_min_work else None
     return use_parallel(work, mode, numba.get_num_threads(), spare,
                         auto_min_work=auto_min_work)
