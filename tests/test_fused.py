@@ -186,3 +186,24 @@ def test_vectorised_blob_sums_are_wakepanels_bit_for_bit():
                 0.02, 0.1, 0.5, GL_X, GL_W)
         a, b = wakepanel.lifting_potential(*args), fused.lifting_potential(*args)
         assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1], equal_nan=True)
+
+
+def test_fused_with_a_current_sensors_and_a_field_grid(monkeypatch):
+    """The special paths around the flow (a [flow] current, the lateral line, a field grid)
+    see the same instants fused or phase by phase."""
+    d = {k: dict(v) for k, v in TRAINING.items()}
+    d["solver"]["t_end"] = 0.2
+    d["flow"] = {"current": [0.2, 0.1]}
+    d["sensors"] = {"stations_c": [0.3, 0.7]}
+    d["output"] = {"snapshot_times": [0.1], "field_grid": {"x": [-0.6, 0.6], "y": [-0.3, 0.3],
+                                                           "nx": 5, "ny": 4}}
+    case = parse_case(d)
+    a, wa, ra = _free(case, monkeypatch, False)
+    real, calls = fused.instant, []
+    monkeypatch.setattr(fused, "instant", lambda *args: calls.append(1) or real(*args))
+    b, wb, rb = _free(case, monkeypatch, True)
+    assert len(calls) == len(b["time"])  # every instant fused
+    _same(a, b)
+    assert np.array_equal(wa, wb) and len(ra.fields) == len(rb.fields) == 1
+    assert all(np.array_equal(x, y) for x, y in zip(ra.fields[0], rb.fields[0], strict=True))
+    assert np.asarray(a["sensor_p"]).size
