@@ -66,7 +66,8 @@ point; checked every solver step, so the last interval may be shorter) or when t
 diverges (``SimulationDiverged``: reward -diverge_penalty, info["diverged"] True, info["cause"]
 the message, the observation the last finite one), or, with ``max_error_c``, once the path
 error exceeds it (reward less diverge_penalty, info["lost"] True). Truncated at max_time_s
-(default 1.5 path length / initial speed).
+(default 1.5 L / V, V the initial speed through the water; in a steady [flow] current 1.5 x
+the time at the ground speed V cos beta + C_t of each segment, control.water_nav.ground_time).
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ from ..config import ConfigError, FreeCase, NavCase, parse_case
 from ..control.navigation import Path2D, PathError
 from ..control.rl import OBS_HIGH, OBS_LOW, features
 from ..control.speed import steering_room
+from ..control.water_nav import ground_time
 from ..defaults import PAPER
-from ..sim.water import inertial_state
+from ..sim.water import inertial_outline_wake, inertial_state
 from . import gym_paths
 from .gym_paths import PATH_FAMILIES, random_path, value_range
 from .gym_propulsion import Propulsion, bias_now, check_propulsion, command_bias
@@ -243,8 +245,9 @@ class WaypointEnv(gym.Env):
         if self.sensor_stations is not None:
             self._reader = SensorReader(sw, self.sensor_stations)
         self._sim = Simulation(sw, 2**62, state_checks=sw.state_checks(), after=[self._track])
-        self._t_max = (self.max_time_s if self.max_time_s is not None
-                       else 1.5 * path.length / max(V, 1e-6))
+        self._t_max = (self.max_time_s if self.max_time_s is not None else 1.5 * (
+            path.length / max(V, 1e-6) if sw.current is None or not sw.current.steady
+            else ground_time(path, V, sw.current.velocity(0.0))))   # control.water_nav
         self._s_hint = path.project(self._xy())[0]
         self._rate = 0.0
         self._done = False
@@ -406,12 +409,11 @@ class WaypointEnv(gym.Env):
         ax.plot(p.waypoints[:, 0] / c, p.waypoints[:, 1] / c, "k+", ms=8)
         tr = np.array(self._traj) / c
         ax.plot(tr[:, 0], tr[:, 1], color="tab:red", lw=1.2)
-        wk, out = sw.flow.wake, sw.outline() / c
-        X = self._xy() / c
-        g = np.asarray(wk.gamma)
-        col = np.where(g > 0, "tab:red", "tab:blue")
+        wk, (out, wp) = sw.flow.wake, inertial_outline_wake(sw)   # inertial (sim.water)
+        out, wp, X = out / c, wp / c, self._xy() / c
+        col = np.where(np.asarray(wk.gamma) > 0, "tab:red", "tab:blue")
         if wk.m:
-            ax.scatter(wk.pos[:, 0] / c, wk.pos[:, 1] / c, s=2, lw=0, c=col)
+            ax.scatter(wp[:, 0], wp[:, 1], s=2, lw=0, c=col)
         ax.fill(out[:, 0], out[:, 1], fc="tab:blue", ec="navy", alpha=0.8, zorder=3)
         ax.plot(*(self._target / c), "o", mfc="none", mec="tab:green")
         allp = np.vstack([pp, tr, out])
@@ -427,9 +429,9 @@ class WaypointEnv(gym.Env):
         # inset: the body and its near wake, 4 chords across, centred on the centre of mass
         ins = fig.add_axes((0.66, 0.68, 0.3, 0.23))
         ins.plot(pp[:, 0], pp[:, 1], "k--", lw=0.8)
-        near = (np.hypot(*(wk.pos / c - X).T) < 3.0) if wk.m else np.zeros(0, bool)
+        near = (np.hypot(*(wp - X).T) < 3.0) if wk.m else np.zeros(0, bool)
         if near.any():
-            ins.scatter(wk.pos[near, 0] / c, wk.pos[near, 1] / c, s=4, lw=0, c=col[near])
+            ins.scatter(wp[near, 0], wp[near, 1], s=4, lw=0, c=col[near])
         ins.fill(out[:, 0], out[:, 1], fc="tab:blue", ec="navy", alpha=0.8)
         ins.set_xlim(X[0] - 2.0, X[0] + 2.0)
         ins.set_ylim(X[1] - 1.5, X[1] + 1.5)

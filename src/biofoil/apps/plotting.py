@@ -186,14 +186,19 @@ def navigation_plots(res, case, out_dir: Path, title: str = "") -> list[Path]:
     for _t, nodes, _ in (rec.snapshots[:1] + rec.snapshots[-1:]):
         ax.fill(nodes[:, 0] / c, nodes[:, 1] / c, fc="tab:blue", ec="navy", alpha=0.5)
     ax.set(xlabel="x / c", ylabel="y / c", aspect="equal", title=title or "navigation")
+    if getattr(res, "current", None) is not None:     # the [flow] current's arrow
+        import xarray as xr
+
+        _ambient_and_current(ax, xr.Dataset(attrs=res.current.attributes()), c)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     f1 = save_figure(fig, out_dir / "trajectory.png", dpi=120)
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    V = np.mean(np.hypot(a["u"], a["v"]))
-    ax.plot(a["time"][: len(res.error_c)] * V / c, res.error_c, "k-")
-    ax.set(xlabel="t V / c", ylabel="error / c",
+    # error_c[i] is the state after step i: the recorded row i + 1 (the NetCDF's time)
+    t_e = a["time"][1: len(res.error_c) + 1]
+    ax.plot(t_e, res.error_c[: len(t_e)], "k-")
+    ax.set(xlabel="t [s]", ylabel="error / c",
            title=f"navigation error (rms {np.sqrt(np.mean(res.error_c ** 2)):.3f} c)")
     ax.grid(alpha=0.3)
     fig.tight_layout()

@@ -52,19 +52,23 @@ class LosPid:
     (conditional integration), and its contribution is bounded by max_te.
 
     In a current (the observation's ``current`` C non-zero; issue [flow] part 6,
-    control.water_nav) and with ``current_ff`` = 1 (the default) the loop acts on the course
-    through the water chi_w (the direction of ``u_water``, ``v_water``), which the yaw turns
-    one to one, toward chi_d + beta_c(chi_d), beta_c the crab angle that makes the course over
-    the ground chi_d (the velocity triangle, control.water_nav.crab_angle; Fossen 2011, sec.
-    10.3: a course set through a heading needs the crab angle, which integral LOS estimates
-    when the current is unknown; here it is known, so it is fed forward and the integral
-    does not carry it). V is the speed through the water (the turn gain k_te and the gain
-    scaling are hydrodynamic); the feed-forward r_ff = kappa U_t^2 / (V cos beta_c) is the
-    yaw rate that keeps the water course on chi_p + beta_c(chi_p) along the curve
-    (control.water_nav.water_turn_rate), and r_d adds the LOS rate d atan(-e / Delta) / dt
-    (with de/dt = U sin(chi - chi_p), U and chi over the ground) times d(chi + beta_c) / d chi.
-    ``current_ff`` = 0 flies the still-water law on the inertial observation (the ground
-    course and speed): the uncompensated comparison of docs/navigation.md.
+    control.water_nav) the still-water law above already regulates the course over the
+    ground, so on a straight leg it holds the path with neither a crab-angle term nor an
+    integral (the heading finds the crab angle by itself); that is ``current_ff`` = 0, the law
+    on the inertial observation (ground course and speed). ``current_ff`` = 1 (the default)
+    changes three things: (i) the course fed back is the course through the water chi_w (the
+    direction of ``u_water``, ``v_water``), toward chi_d + beta_c(chi_d), beta_c the crab
+    angle that makes the course over the ground chi_d (the velocity triangle,
+    control.water_nav.crab_angle; Fossen 2011, sec. 10.3), so that the yaw turns the
+    controlled course one to one and the loop gain is the still-water one (on the ground
+    course it is V cos beta / U_t times that); (ii) V in the gain scaling and the turn gain
+    k_te is the speed through the water (they are hydrodynamic); (iii) the curvature
+    feed-forward is the water course's rate r_ff = kappa U_t^2 / (V cos beta_c) - (dC/dt . n)
+    / (V cos beta_c) (control.water_nav.water_turn_rate; ``current_accel`` dC/dt, zero in a
+    steady current), (U_t / V)^2 / cos beta_c times the still-water kappa V, dropped where the
+    path's course cannot be held. r_d is the rate of chi_d + beta_c(chi_d): (1 + beta_c'(chi_d))
+    (kappa U_t + the LOS rate d atan(-e / Delta) / dt, with de/dt = U sin(chi - chi_p), U
+    and chi over the ground) + d beta_c / dt at chi_d (control.water_nav.crab_rates).
     """
 
     delta_c: float = 2.0
@@ -103,7 +107,7 @@ class LosPid:
         """theta_TE command [rad] for an observation (the keys of
         :func:`biofoil.control.navigation.observation`; uses chord, speed, cross_track, path_angle,
         course, omega, s, t, sampling_s and path or curvature; in a current also current,
-        speed_water, u_water, v_water)."""
+        current_accel (zero if absent), speed_water, u_water, v_water)."""
         c = obs["chord"]
         V = max(obs["speed"], 1e-6)
         e, chi_p = obs["cross_track"], obs["path_angle"]
@@ -120,16 +124,20 @@ class LosPid:
         r_d = r_ff - Delta * V * math.sin(chi - chi_p) / (Delta**2 + e**2)
         cur = obs.get("current")
         if self.current_ff and cur is not None and np.any(cur):   # class docstring
-            from .water_nav import crab_angle, water_turn_rate
+            from .water_nav import crab_angle, crab_rates, water_turn_rate
 
             U = V
             V = max(obs["speed_water"], 1e-6)
+            acc = obs.get("current_accel")
             chi_d = chi_p + math.atan(-e / Delta)
             chi_err = wrap_angle(chi_d + crab_angle(chi_d, V, cur)
                                  - math.atan2(obs["v_water"], obs["u_water"]))
-            r_ff = water_turn_rate(chi_p, kappa, V, cur)[0]
-            r_d = r_ff - (water_turn_rate(chi_d, 0.0, V, cur)[1] * Delta * U
-                          * math.sin(chi - chi_p) / (Delta**2 + e**2))
+            r_ff = water_turn_rate(chi_p, kappa, V, cur, acc)[0]
+            u_p, _, _, ok_p = crab_rates(chi_p, V, cur)
+            _, fac_d, rate_d, ok_d = crab_rates(chi_d, V, cur, acc)
+            r_chi = (kappa * u_p if ok_p else 0.0) - (Delta * U * math.sin(chi - chi_p)
+                                                      / (Delta**2 + e**2))
+            r_d = fac_d * r_chi + rate_d if ok_d else r_chi
         dt = obs["sampling_s"] if self._t_prev is None else max(obs["t"] - self._t_prev, 0.0)
         self._t_prev = obs["t"]
         w = V / c

@@ -186,6 +186,16 @@ def navigate(case, path: Path2D, controller, sampling_s: float, lookahead_s: flo
     if tight:
         warnings.warn(f"path segments {tight} turn tighter than 2 chords; the vehicle may "
                       "not follow them", stacklevel=2)
+    if sw.current is not None and sw.current.steady:   # control.water_nav.holdable
+        from .water_nav import unholdable_segments
+
+        V_nav = float(speed if speed is not None else case.initial.speed)
+        bad = unholdable_segments(path, V_nav, sw.current.velocity(0.0))
+        if bad:
+            warnings.warn(f"path segments {bad} cannot be held at {V_nav:g} m/s through the "
+                          f"water in the current {sw.current.velocity(0.0).tolist()} m/s (the "
+                          "cross current as fast, or no headway); no feed-forward there",
+                          stacklevel=2)
     errors = []
     nav = {"s_hint": path.project(xy())[0], "s_now": 0.0}
 

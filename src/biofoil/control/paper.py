@@ -21,7 +21,13 @@ class PaperController:
         pass
 
     def act(self, obs: dict) -> float:
-        V = obs["speed"]
+        """theta_TE,i+1 [rad]. dy_bar = dy / (V Delta_T1) and K = (theta_TE - theta_TE,prev)
+        c / (V Delta_T2) (step 4) take V through the water, ``speed_water`` (``speed`` for an
+        observation without it): the network learned them in still water, where the two
+        speeds are one, as hydrodynamic scalings, and the look-ahead point of ``dy`` is placed
+        at the speed through the water too (control.water_nav.observation). In still water
+        ``speed_water`` is ``speed`` (the same float), so nothing changes there."""
+        V = obs.get("speed_water", obs["speed"])
         x = np.array([[np.degrees(obs["theta_te"]),
                        (obs["theta_te"] - obs["theta_te_prev"]) * self.c / (V * PAPER.dt2),
                        obs["dy"] / (V * self.lookahead),

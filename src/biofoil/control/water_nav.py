@@ -10,24 +10,39 @@ vehicle's hydrodynamics answer to, is observed beside it (:func:`water_keys`).
 
 Course and crab angle (Fossen, *Handbook of Marine Craft Hydrodynamics and Motion Control*,
 Wiley 2011, sec. 2.5 and 10.3: course chi = heading psi + crab angle beta; in a current the
-course over the ground differs from the direction the vehicle swims through the water, and
-integral LOS (ILOS, Borhaug, Pavlov & Pettersen, IEEE CDC 2008; Fossen 2011, sec. 10.3.2)
-estimates the crab angle with an integral when the current is unknown). With the current
-C known, the crab angle follows from the velocity triangle u = V e(chi + beta) + C, V the
-speed through the water, e(a) = (cos a, sin a): u is along e(chi) when its component on the
-left normal n(chi) = (-sin chi, cos chi) vanishes,
+course over the ground differs from the direction the vehicle swims through the water).
+With the current C known, the crab angle follows from the velocity triangle
+u = V e(chi + beta) + C, V the speed through the water, e(a) = (cos a, sin a): u is along
+e(chi) when its component on the left normal n(chi) = (-sin chi, cos chi) vanishes,
 
     V sin(beta) + C_n = 0,   beta = -asin(C_n / V),   C_n = C . n(chi),  C_t = C . e(chi)
 
 (:func:`crab_angle`), and the speed over the ground along chi is U_t = V cos(beta) + C_t.
-Following a path of curvature kappa at U_t, chi turns at kappa U_t; the water course
-chi + beta(chi) then turns at (1 + d beta / d chi) kappa U_t with d beta / d chi = C_t /
-(V cos beta) (differentiating the relation above at constant V and C; C_n' = -C_t), so
+A course chi can be held only where |C_n| < V and U_t > 0 (:func:`holdable`; otherwise the
+current cannot be crossed or stemmed along chi). Following a path of curvature kappa at
+U_t, chi turns at kappa U_t; the water course chi + beta(chi, C(t)) then turns at
 
-    r_ff = kappa U_t^2 / (V cos beta)                              (:func:`water_turn_rate`)
+    r_ff = (1 + d beta / d chi) kappa U_t + d beta / dt |_chi
+         = kappa U_t^2 / (V cos beta) - (dC/dt . n) / (V cos beta)     (:func:`water_turn_rate`)
 
-the yaw rate the water course needs (the vehicle's yaw turns its velocity through the water
-one to one in a steady turn). Without a current beta = 0 and r_ff = kappa V.
+differentiating V sin beta + C . n(chi) = 0 at constant V: d beta / d chi = C_t /
+(V cos beta) (dn / d chi = -e), and at a fixed chi in a current C(t), d beta / dt =
+-(dC/dt . n) / (V cos beta) (the chain rule; zero for a steady current). It is the yaw
+rate the water course needs (the vehicle's yaw turns its velocity through the water one to
+one in a steady turn). Without a current beta = 0 and r_ff = kappa V. Where the course
+cannot be held the feed-forward is dropped (r_ff = 0), and near the limit V cos beta is
+held >= 0.05 V (the feed-forward limited).
+
+What this buys a course loop (control.los_pid, ``current_ff``): a loop on the course over
+the ground already holds a straight leg across a steady current without a crab-angle term or
+an integral (the course is what it regulates; the heading finds the crab angle by itself).
+Acting on the water course instead changes the loop gain: a yaw change d psi turns the water
+course by d psi but the ground course by d chi = (V cos beta / U_t) d psi at the tangent (the
+derivative of the triangle), 0.87 and 1.18 with 0.15 m/s along and against the path at
+V = 1 m/s: on the water course the still-water gains keep their still-water loop gain. The
+gain scaling and the turn gain k_te c / V take V through the water, and the curvature
+feed-forward becomes the r_ff above, (U_t / V)^2 / cos beta times the still-water kappa V
+(docs/navigation.md "In a current").
 
 Control level: numpy only.
 """
@@ -48,13 +63,21 @@ def current_now(sw) -> np.ndarray:
     return np.zeros(2) if cur is None else cur.velocity(sw.t)
 
 
+def current_accel_now(sw) -> np.ndarray:
+    """dC/dt [m/s^2] (2,) of the Swimmer ``sw`` at ``sw.t`` (sim.water.Current.acceleration);
+    zeros in still water and in a steady current."""
+    cur = getattr(sw, "current", None)
+    return np.zeros(2) if cur is None else cur.acceleration(sw.t)
+
+
 def water_keys(sw, water_state) -> dict:
     """The observation's keys of the motion through the water: ``current`` (2,) [m/s],
-    ``u_water``, ``v_water``, ``speed_water`` [m/s] (the velocity of the centre of mass
-    relative to the water, from the water-frame ``water_state``)."""
+    ``current_accel`` (2,) [m/s^2], ``u_water``, ``v_water``, ``speed_water`` [m/s] (the
+    velocity of the centre of mass relative to the water, from the water-frame
+    ``water_state``)."""
     u, v = float(water_state.u), float(water_state.v)
-    return {"current": current_now(sw), "u_water": u, "v_water": v,
-            "speed_water": float(np.hypot(u, v))}
+    return {"current": current_now(sw), "current_accel": current_accel_now(sw),
+            "u_water": u, "v_water": v, "speed_water": float(np.hypot(u, v))}
 
 
 def crab_angle(chi: float, V: float, C) -> float:
@@ -66,15 +89,70 @@ def crab_angle(chi: float, V: float, C) -> float:
     return -math.asin(min(1.0, max(-1.0, c_n / max(V, 1e-9))))
 
 
-def water_turn_rate(chi: float, kappa: float, V: float, C) -> tuple[float, float]:
-    """(r_ff [rad/s], d(chi + beta) / d chi) for following a path of curvature ``kappa``
-    [1/m] whose tangent is along ``chi``, at speed ``V`` through the water in the current
-    ``C`` (module docstring; cos beta held >= 0.05 where the cross current nearly equals V)."""
+def holdable(chi: float, V: float, C) -> bool:
+    """Whether the course ``chi`` [rad] can be held swimming at ``V`` [m/s] through the
+    water in the current ``C`` (2,) [m/s]: |C_n| < V and U_t = V cos beta + C_t > 0
+    (module docstring)."""
+    c_n = -math.sin(chi) * C[0] + math.cos(chi) * C[1]
+    if not abs(c_n) < V:
+        return False
+    c_t = math.cos(chi) * C[0] + math.sin(chi) * C[1]
+    return math.sqrt(V * V - c_n * c_n) + c_t > 0.0
+
+
+def crab_rates(chi: float, V: float, C, accel=None) -> tuple[float, float, float, bool]:
+    """(U_t [m/s], d(chi + beta) / d chi, d beta / dt at fixed chi [rad/s], holdable) for the
+    course ``chi`` at ``V`` through the water in the current ``C`` changing at ``accel`` =
+    dC/dt (2,) [m/s^2] (None: steady) (module docstring; V cos beta held >= 0.05 V)."""
     beta = crab_angle(chi, V, C)
     c_t = math.cos(chi) * C[0] + math.sin(chi) * C[1]
     vc = max(V * math.cos(beta), 0.05 * V, 1e-9)
-    u_t = V * math.cos(beta) + c_t
-    return kappa * u_t * u_t / vc, 1.0 + c_t / vc
+    rate = 0.0
+    if accel is not None:
+        rate = -(-math.sin(chi) * accel[0] + math.cos(chi) * accel[1]) / vc
+    return V * math.cos(beta) + c_t, 1.0 + c_t / vc, rate, holdable(chi, V, C)
+
+
+def water_turn_rate(chi: float, kappa: float, V: float, C, accel=None) -> tuple[float, float]:
+    """(r_ff [rad/s], d(chi + beta) / d chi) for following a path of curvature ``kappa``
+    [1/m] whose tangent is along ``chi``, at speed ``V`` through the water in the current
+    ``C`` changing at ``accel`` = dC/dt (None: steady) (module docstring): r_ff = kappa U_t^2
+    / (V cos beta) - (dC/dt . n) / (V cos beta); (0, 1) where the course cannot be held
+    (:func:`holdable`: the feed-forward dropped)."""
+    u_t, fac, rate, ok = crab_rates(chi, V, C, accel)
+    if not ok:
+        return 0.0, 1.0
+    return fac * kappa * u_t + rate, fac
+
+
+def segment_ground_speeds(path, V: float, C) -> np.ndarray:
+    """U_t = V cos beta + C_t [m/s] along each waypoint segment's direction of ``path`` at
+    ``V`` through the water in the steady current ``C``; NaN where the segment's course
+    cannot be held (:func:`holdable`)."""
+    d = np.diff(np.asarray(path.waypoints, dtype=float), axis=0)
+    out = []
+    for dx, dy in d:
+        chi = math.atan2(dy, dx)
+        out.append(crab_rates(chi, V, C)[0] if holdable(chi, V, C) else float("nan"))
+    return np.array(out)
+
+
+def unholdable_segments(path, V: float, C) -> list[int]:
+    """Indices of the waypoint segments whose direction cannot be held at ``V`` through the
+    water in the steady current ``C`` (the cross current as fast as V, or no headway)."""
+    return [int(i) for i in np.flatnonzero(np.isnan(segment_ground_speeds(path, V, C)))]
+
+
+def ground_time(path, V: float, C, floor: float = 0.25) -> float:
+    """The time [s] to cover ``path`` at the ground speed U_t of each waypoint segment
+    (:func:`segment_ground_speeds`; steady ``C``): path length x sum(l_i / U_i) / sum(l_i),
+    l_i the segments' lengths, U_i held >= ``floor`` V (also where a segment cannot be
+    held). In still water it is L / V up to rounding (the callers keep L / V there)."""
+    d = np.diff(np.asarray(path.waypoints, dtype=float), axis=0)
+    seg = np.hypot(d[:, 0], d[:, 1])
+    g = np.nan_to_num(segment_ground_speeds(path, V, C), nan=0.0)
+    g = np.maximum(g, floor * V)
+    return float(path.length * np.sum(seg / g) / np.sum(seg))
 
 
 def water_arrays(a: dict, current) -> dict:

@@ -177,3 +177,14 @@ def inertial_state(sw, state=None):
         return st
     dx, dy, cu, cv = cur.offsets(sw.t)
     return type(st)(st.x + dx, st.y + dy, st.theta, st.u + cu, st.v + cv, st.omega)
+
+
+def inertial_outline_wake(sw) -> tuple[np.ndarray, np.ndarray]:
+    """(outline (N, 2), free-vortex positions (M, 2)) [m] of the Swimmer ``sw`` at ``sw.t``
+    in the inertial frame (+ X_c(t), sim.record.inertial_points; copies), what a picture
+    drawn over the inertial path needs (apps.gym_env's render; navigation's final snapshot
+    the same way). In still water the same numbers as ``sw.outline()`` and the wake's."""
+    from .record import frame_at, inertial_points
+
+    fr = frame_at(getattr(sw, "current", None), sw.t)
+    return inertial_points(sw.outline(), fr), inertial_points(sw.flow.wake.pos, fr)
