@@ -15,7 +15,14 @@ from biofoil.config import ConfigError, parse_case
 from biofoil.control.los_pid import LosPid
 from biofoil.control.navigation import Path2D, case_controller, navigate, observation
 from biofoil.control.path import lookahead_point
-from biofoil.control.water_nav import crab_angle, water_arrays, water_turn_rate
+from biofoil.control.water_nav import (
+    crab_angle,
+    crab_rates,
+    holdable,
+    unholdable_segments,
+    water_arrays,
+    water_turn_rate,
+)
 from biofoil.sim.freeswim import Swimmer
 from biofoil.sim.water import inertial_state
 from conftest import invoke
@@ -54,6 +61,14 @@ def test_inertial_state_is_the_state_itself_in_still_water_and_shifted_in_a_curr
     assert np.allclose([ist.x - st.x, ist.y - st.y], np.array(CUR) * t, rtol=0, atol=1e-15)
     assert np.allclose([ist.u - st.u, ist.v - st.v], CUR, rtol=0, atol=1e-15)
     assert ist.theta == st.theta and ist.omega == st.omega
+    # later (0.5 s: C t = 0.08 m), where a sign error in X_c would show
+    from biofoil.sim.clock import Simulation
+
+    Simulation(sw, 50).run()
+    st, ist = sw.state, inertial_state(sw)
+    assert sw.t == pytest.approx(0.51)
+    assert np.allclose([ist.x - st.x, ist.y - st.y], np.array(CUR) * sw.t, rtol=0, atol=1e-14)
+    assert np.allclose([ist.u - st.u, ist.v - st.v], CUR, rtol=0, atol=1e-15)
 
 
 def test_observation_in_a_current_is_the_still_water_observation_of_the_inertial_state():
@@ -75,6 +90,12 @@ def test_observation_in_a_current_is_the_still_water_observation_of_the_inertial
               "curvature_ahead", "theta_te"):
         assert np.allclose(o[k], r[k], rtol=0, atol=1e-12), k
     assert np.array_equal(o["current"], CUR)
+    assert np.array_equal(o["current_accel"], [0.0, 0.0])           # steady
+    ramp = Swimmer(parse_case({**SMALL, "waypoints": {"points": STRAIGHT}, "flow": {
+        "current_times": [0.0, 2.0], "current_values": [[0.0, 0.0], [0.1, -0.3]]}}))
+    o2 = observation(ramp, path, s0, 1.0, 0.19, 0.01)
+    assert np.allclose(o2["current_accel"], [0.05, -0.15], rtol=0, atol=1e-15)
+    assert np.allclose(o2["current"], np.array([0.05, -0.15]) * ramp.t, rtol=0, atol=1e-15)
     assert (o["u_water"], o["v_water"]) == (sw.state.u, sw.state.v)
     assert o["speed_water"] == pytest.approx(Vw, abs=1e-15)
     assert abs(o["speed"] - Vw) > 0.01                     # ground and water speeds differ
@@ -88,6 +109,7 @@ def test_still_water_observation_new_keys_change_nothing():
     s0 = path.project(np.array([st.x, st.y]))[0]
     o = observation(sw, path, s0, 1.0, 0.1, 0.0)
     assert np.array_equal(o["current"], [0.0, 0.0])
+    assert np.array_equal(o["current_accel"], [0.0, 0.0])
     assert (o["u_water"], o["v_water"], o["speed_water"]) == (o["u"], o["v"], o["speed"])
     assert np.array_equal(o["x"], [st.x, st.y]) and o["speed"] == float(np.hypot(st.u, st.v))
     fwd = np.array([-np.cos(st.theta), -np.sin(st.theta)])
@@ -99,20 +121,81 @@ def test_still_water_observation_new_keys_change_nothing():
 @pytest.mark.parametrize("seed", range(3))
 def test_crab_angle_closes_the_velocity_triangle(seed):
     rng = np.random.default_rng(seed)
-    for _ in range(50):
+    n = 0
+    while n < 50:
         chi, V = rng.uniform(-math.pi, math.pi), rng.uniform(0.5, 2.0)
         cur = rng.uniform(-0.4, 0.4, 2)
+        assert holdable(chi, V, cur)          # |C| < V: every course can be held
         b = crab_angle(chi, V, cur)
         g = V * np.array([math.cos(chi + b), math.sin(chi + b)]) + cur
         e = np.array([math.cos(chi), math.sin(chi)])
-        assert abs(e[0] * g[1] - e[1] * g[0]) < 1e-12 and g @ e > 0   # along chi
+        assert abs(e[0] * g[1] - e[1] * g[0]) < 1e-12 and g @ e > 0   # along chi, U_t > 0
         # d(chi + beta) / d chi and r_ff = kappa U_t d(chi + beta)/d chi against differences
         h = 1e-6
         num = 1.0 + (crab_angle(chi + h, V, cur) - crab_angle(chi - h, V, cur)) / (2 * h)
         r_ff, fac = water_turn_rate(chi, 0.3, V, cur)
         assert fac == pytest.approx(num, rel=1e-6)
         assert r_ff == pytest.approx(0.3 * float(g @ e) * fac, rel=1e-12)
-    assert crab_angle(0.0, 1.0, [0.0, 2.0]) == -math.pi / 2      # uncrossable: clipped
+        n += 1
+
+
+def test_uncrossable_current_clips_the_crab_angle_and_drops_the_feed_forward():
+    assert crab_angle(0.0, 1.0, [0.0, 2.0]) == -math.pi / 2      # cross current > V: clipped
+    assert crab_angle(0.0, 1.0, [0.0, -1.0]) == math.pi / 2
+    assert not holdable(0.0, 1.0, [0.3, 1.2]) and not holdable(0.0, 1.0, [0.0, 1.0])
+    assert not holdable(0.0, 1.0, [-1.2, 0.1])                  # |C_n| < V, no headway
+    assert holdable(0.0, 1.0, [-0.9, 0.1]) and holdable(math.pi, 1.0, [-1.2, 0.1])
+    assert water_turn_rate(0.0, 0.5, 1.0, [0.3, 1.2]) == (0.0, 1.0)   # was 0.9 rad/s
+    assert water_turn_rate(0.0, 0.5, 1.0, [-1.2, 0.1]) == (0.0, 1.0)
+    path = Path2D([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])           # +x, then +y
+    assert unholdable_segments(path, 1.0, [0.9, -0.5]) == [1]      # no headway on +y
+    assert unholdable_segments(path, 1.0, [0.0, -1.1]) == [0, 1]
+    assert unholdable_segments(path, 1.0, [0.0, 0.9]) == []
+    with pytest.warns(UserWarning, match=r"path segments \[0\] cannot be held"):
+        navigate(_case(current=[0.0, 1.2]), Path2D(STRAIGHT), case_controller(
+            _case(current=[0.0, 1.2])), 0.25, 1.0, 0.05)
+
+
+def _point_swimmer(current, R, V, T=6.0, dt=2e-3, accel=True, turn=water_turn_rate):
+    """A point swimming at V through the water along its water course psi (2-D kinematics:
+    dx/dt = V e(psi) + C(t), the velocity triangle), psi turned at the feed-forward of the
+    tangent chi of the circle of radius R about the origin (counter-clockwise) at its
+    position, started on the circle at the crab angle; RK4. The largest |r - R| [m]."""
+    def f(t, y):
+        x, yy, psi = y
+        C = current.velocity(t)
+        chi = math.atan2(yy, x) + math.pi / 2
+        a = current.acceleration(t) if accel else None
+        r = turn(chi, 1.0 / R, V, C, a)[0]
+        return np.array([V * math.cos(psi) + C[0], V * math.sin(psi) + C[1], r])
+
+    y = np.array([R, 0.0, math.pi / 2 + crab_angle(math.pi / 2, V, current.velocity(0.0))])
+    worst, t = 0.0, 0.0
+    for _ in range(int(round(T / dt))):
+        k1 = f(t, y)
+        k2 = f(t + dt / 2, y + dt / 2 * k1)
+        k3 = f(t + dt / 2, y + dt / 2 * k2)
+        k4 = f(t + dt, y + dt * k3)
+        y, t = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
+        worst = max(worst, abs(math.hypot(y[0], y[1]) - R))
+    return worst
+
+
+def test_water_turn_rate_keeps_a_point_swimmer_on_a_circle():
+    """An independent kinematic check of r_ff (control.water_nav): the point's water course
+    turned at r_ff of its tangent keeps it on the circle in steady currents and in a linearly
+    accelerating one (with the d beta / dt term); the steady formula in the ramp, or
+    kappa U_t without d beta / d chi in a steady current, drifts."""
+    from biofoil.sim.water import Current
+
+    R, V = 3.0 * C, 1.0
+    for cur in ([0.15, 0.0], [0.0, -0.25], [-0.2, 0.1]):
+        assert _point_swimmer(Current.steady_at(*cur), R, V) < 1e-6 * C
+    ramp = Current([0.0, 6.0], [[0.1, 0.0], [0.1, 0.3]])           # dC/dt = (0, 0.05) m/s^2
+    assert _point_swimmer(ramp, R, V) < 1e-6 * C
+    assert _point_swimmer(ramp, R, V, accel=False) > 0.1 * C       # r_ff alone drifts
+    crude = lambda chi, k, V, Cc, a: (k * crab_rates(chi, V, Cc)[0], 1.0)  # noqa: E731
+    assert _point_swimmer(Current.steady_at(0.15, 0.0), R, V, turn=crude) > 0.1 * C
 
 
 def _los_obs(chi_w, V, cur, kappa=0.0, chi_p=math.pi):
@@ -165,6 +248,46 @@ def test_mpc_prediction_in_a_current_is_the_water_prediction_plus_the_drift():
     p0, p1 = mpc.predict(still, cmds), mpc.predict(moving, cmds)
     drift = 0.25 * np.arange(1, 5)[:, None] * cur
     assert np.allclose(p1 - p0, drift[None], rtol=0, atol=1e-13)
+
+
+def test_mpc_disturbance_estimate_is_the_same_for_the_same_water_motion():
+    """The same water-frame motion over one interval seen in still water, a steady current
+    and a linearly changing one (x = x_w + X_c(t), sim.water) gives the same disturbance
+    estimate: the drift (C_0 + C_1) / 2 (t_1 - t_0) taken out is exact for C linear in t."""
+    from biofoil.control.mpc import Mpc
+    from biofoil.control.protocol import ControllerContext
+    from biofoil.sim.water import Current
+
+    ctx = ControllerContext(chord=C, lookahead_s=1.0, sampling_s=0.25,
+                            max_te=math.radians(30), max_te_rate=4.0)
+    path = Path2D(STRAIGHT)
+    uw, vw = -0.98, 0.08
+    w0, w1 = np.array([0.1, 0.05]), np.array([0.1 - 0.25 * 0.97, 0.05 + 0.25 * 0.11])
+    currents = {"still": None, "steady": Current.steady_at(0.1, -0.2),
+                "ramp": Current([0.0, 1.0], [[0.1, -0.2], [-0.3, 0.2]])}
+    got = {}
+    for name, cur in currents.items():
+        mpc = Mpc.from_context(ctx, disturbance_gain=0.5)
+        for t, xw, th in ((1.0, w0, 0.05), (1.25, w1, 0.08)):
+            Xc, Cc = ((np.zeros(2), np.zeros(2)) if cur is None
+                      else (cur.displacement(t), cur.velocity(t)))
+            vb = -math.sin(th) * uw + math.cos(th) * vw
+            obs = {"chord": C, "theta": th, "omega": 0.1, "theta_te": 0.02,
+                   "theta_te_prev": 0.0, "x": xw + Xc, "path": path, "s": 0.1,
+                   "sampling_s": 0.25, "t": t, "current": Cc, "u_water": uw, "v_water": vw,
+                   "speed_water": math.hypot(uw, vw),
+                   "speed": math.hypot(uw + Cc[0], vw + Cc[1]),
+                   "v_body": vb if cur is None else 9.9}
+            mpc.act(obs)
+            if t == 1.0:     # the same first command in all three (the search's may differ)
+                last = list(mpc._last)
+                last[3] = last[3].copy()
+                last[3][5] = 0.05
+                mpc._last = tuple(last)
+        got[name] = mpc.bias[1:3].copy()
+    assert np.abs(got["still"]).min() > 1e-3                       # a non-trivial estimate
+    assert np.allclose(got["steady"], got["still"], rtol=0, atol=1e-12)
+    assert np.allclose(got["ramp"], got["still"], rtol=0, atol=1e-12)
 
 
 def test_path_error_is_the_recorded_inertial_track_and_summary_water_speed():
@@ -254,28 +377,63 @@ def test_cli_navigates_in_a_current(tmp_path):
 def test_gym_env_in_a_current_observes_the_inertial_state():
     pytest.importorskip("gymnasium")
     from biofoil.envs import WaypointEnv
+    from biofoil.sim.water import inertial_outline_wake
 
     d = {"body": {"n_panels": 20}, "solver": {"dt": 0.01}, "flow": {"current": [0.0, 0.2]},
          "vehicle": {}}
     env = WaypointEnv(d, path=STRAIGHT, control_interval_s=0.05, speed_c=1.0 / C)
     env.reset(seed=0)
-    for _ in range(4):
+    for _ in range(10):                                   # 0.5 s: C t = 0.1 m = 0.16 c
         obs, r, *_ , info = env.step(np.zeros(1, np.float32))
     sw = env.swimmer
     ist = inertial_state(sw)
+    assert sw.t == pytest.approx(0.51)
     assert ist.y - sw.state.y == pytest.approx(0.2 * sw.t, abs=1e-12)
+    assert ist.x - sw.state.x == pytest.approx(0.0, abs=1e-15)
     e = -Path2D(STRAIGHT).project(np.array([ist.x, ist.y]))[1]     # right of the path
-    assert env.cross_track() == pytest.approx(e, abs=1e-12) and e < -0.03
+    assert env.cross_track() == pytest.approx(e, abs=1e-12) and e < -0.1
     assert obs[0] == pytest.approx(e / C, abs=1e-6)
     assert r == pytest.approx(-abs(e) / C, abs=1e-6)            # no rate: the error alone
     assert info["error_c"] == pytest.approx(abs(e) / C, abs=1e-12)
     assert obs[3] == pytest.approx(math.hypot(ist.u, ist.v) / C, rel=1e-6)
+    # components 1-2: the look-ahead point V_w lookahead_s along the path, V_w through the water
+    p, X = env.path, np.array([ist.x, ist.y])
+    Vw, Vg = math.hypot(sw.state.u, sw.state.v), math.hypot(ist.u, ist.v)
+    fwd = np.array([-math.cos(ist.theta), -math.sin(ist.theta)])
+    ey = np.array([-math.sin(ist.theta), math.cos(ist.theta)])
+    for V, same in ((Vw, True), (Vg, False)):
+        tgt = p.point(min(p.length, env._s_hint + V * env.lookahead_s))
+        ok = np.allclose(obs[1:3], [(tgt - X) @ fwd / C, (tgt - X) @ ey / C], atol=1e-5)
+        assert ok == same
+    # the rendered outline and wake are inertial (render's helper): the water frame's shifted
+    # by X_c(t), the outline round the inertial centre of mass
+    out, wp = inertial_outline_wake(sw)
+    assert np.allclose(out - sw.outline(), [0.0, 0.2 * sw.t], rtol=0, atol=1e-14)
+    assert np.allclose(wp - sw.flow.wake.pos, [0.0, 0.2 * sw.t], rtol=0, atol=1e-14)
+    def inside(pts):      # the centre of mass within the outline's bounding box
+        return bool(np.all(pts.min(axis=0) <= X) and np.all(X <= pts.max(axis=0)))
+
+    assert inside(out) and not inside(sw.outline())     # the water frame's is 0.16 c off
+    # the default time limit at the ground speed along the path (a steady current): the
+    # current is across the leg here, U_t = V cos beta
+    beta = math.asin(0.2 / 1.0)
+    assert env._t_max == pytest.approx(1.5 * env.path.length / math.cos(beta), rel=1e-12)
+    head = WaypointEnv({**d, "flow": {"current": [0.5, 0.0]}}, path=STRAIGHT, speed_c=1.0 / C)
+    head.reset(seed=0)
+    assert head._t_max == pytest.approx(1.5 * head.path.length / 0.5, rel=1e-12)
+    still = WaypointEnv({k: v for k, v in d.items() if k != "flow"}, path=STRAIGHT,
+                        speed_c=1.0 / C)
+    still.reset(seed=0)
+    assert still._t_max == 1.5 * still.path.length / 1.0
 
 
 def test_los_pid_settles_on_a_straight_path_at_the_crab_angle():
-    """Closed loop (the paper's panels and dt: the 20-panel, 0.01 s vehicle limit-cycles on
-    long paths, in still water too): across a steady 0.15 m/s current the vehicle comes onto
-    the path and swims through the water at the crab angle asin(C_perp / V) off it."""
+    """A regression check of the crab geometry in closed loop (the paper's panels and dt: the
+    20-panel, 0.01 s vehicle limit-cycles on long paths, in still water too): across a
+    steady 0.15 m/s current the vehicle comes onto the path and swims through the water at
+    the crab angle asin(C_perp / V) off it. It does not test the compensation: the
+    still-water law on the ground course (current_ff = 0) settles the same way on a straight
+    leg (the reviewer measured the same 7.74 deg and 0.88 % c rms)."""
     case = parse_case({"waypoints": {"points": [[0.0, 0.0], [-10.0 * C, 0.0]]},
                        "initial": {"speed": 1.0}, "output": {"n_snapshots": 0},
                        "navigation": {"controller": "los-pid"},
