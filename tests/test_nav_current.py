@@ -448,3 +448,27 @@ def test_los_pid_settles_on_a_straight_path_at_the_crab_angle():
     assert abs(np.degrees(np.mean(off[m] - crab[m]))) < 0.1
     assert np.degrees(np.mean(crab[m])) > 7.0                        # not a trivial angle
     assert abs(np.mean(a["y"][m])) < 0.002 * C
+
+
+@pytest.mark.parametrize("along", [-0.15, 0.15])
+def test_los_pid_compensation_beats_the_still_water_law_on_an_arc(along):
+    """Closed loop, the compensation's own effect: a 4 c arc (86 deg) flown under thrust
+    (10 deg, 2.5 Hz beat, 1 m/s through the water) with 0.15 m/s along the first tangent,
+    behind the vehicle (-x) or against it (+x), no crab needed at the start. Measured first:
+    rms 0.86 against 3.44 % c (behind), 0.60 against 2.99 % c (against) for current_ff = 1
+    and 0; the test asks only for half."""
+    from biofoil.control.navigation import arc_points
+
+    pts = arc_points(4.0 * C, 6.0 * C, 0.5 * C).tolist()
+    rms = {}
+    for ff in (1.0, 0.0):
+        case = parse_case({"waypoints": {"points": pts}, "initial": {"speed": 1.0},
+                           "output": {"n_snapshots": 0}, "flow": {"current": [along, 0.0]},
+                           "gait": {"kind": "tail-beat", "frequency_hz": 2.5,
+                                    "amplitude_deg": 10.0}, "drag": {"model": "ittc57"},
+                           "navigation": {"controller": "los-pid", "speed": 1.0,
+                                          "controller_options": {"current_ff": ff}}})
+        res = _fly(case, 8.0)
+        assert res.completed
+        rms[ff] = res.summary(C)["rms_error_c"]
+    assert rms[1.0] < 0.5 * rms[0.0]
