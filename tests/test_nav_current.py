@@ -123,9 +123,9 @@ def test_crab_angle_closes_the_velocity_triangle(seed):
     rng = np.random.default_rng(seed)
     n = 0
     while n < 50:
-        chi, V = rng.uniform(-math.pi, math.pi), rng.uniform(0.5, 2.0)
-        cur = rng.uniform(-0.4, 0.4, 2)
-        assert holdable(chi, V, cur)          # |C| < V: every course can be held
+        chi, V = rng.uniform(-math.pi, math.pi), rng.uniform(0.6, 2.0)
+        cur = rng.uniform(-0.4, 0.4, 2)       # |C| < 0.57 < V: every course can be held
+        assert holdable(chi, V, cur)
         b = crab_angle(chi, V, cur)
         g = V * np.array([math.cos(chi + b), math.sin(chi + b)]) + cur
         e = np.array([math.cos(chi), math.sin(chi)])
