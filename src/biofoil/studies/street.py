@@ -293,11 +293,22 @@ def fingerprint(controller: str) -> str:
     return controller_fingerprint(controller)
 
 
+# fields added after records were made, left out of the keys at these values (what those
+# records were made with), so that the records stay current
+LATE_DEFAULTS = {"street": True}
+
+
+def spec_dict(spec: StreetSpec) -> dict:
+    """The spec as it enters the keys and DIR/options.json (LATE_DEFAULTS left out)."""
+    return {k: v for k, v in asdict(spec).items()
+            if not (k in LATE_DEFAULTS and v == LATE_DEFAULTS[k])}
+
+
 def episode_key(spec: StreetSpec, ep: Episode, controller: str, prints: dict) -> dict:
     """What makes an episode's record; a file with another key flies again."""
     import json
 
-    return json.loads(json_text({"spec": asdict(spec), "episode": asdict(ep),
+    return json.loads(json_text({"spec": spec_dict(spec), "episode": asdict(ep),
                                  "controller": controller, "controller_sha256":
                                  prints[controller], "biofoil_version": __version__}))
 
@@ -373,7 +384,7 @@ def options_record(spec: StreetSpec, controllers: list[str], n: int, seed: int) 
     import json
 
     return json.loads(json_text({"controllers": controllers, "episodes": n, "seed": seed,
-                                 "spec": asdict(spec)}))
+                                 "spec": spec_dict(spec)}))
 
 
 def check_directory(out_dir: Path, opts: dict) -> None:

@@ -85,6 +85,10 @@ def summarize(spec, recs: list, opts: dict, provenance: dict, reused: int) -> di
                      "mean_time_success_s": float(np.mean(times)) if times else None,
                      "median_final_distance_c": float(np.median(
                          [r["final_distance_c"] for r in done])) if done else None,
+                     # the closest approach (the run goes on past the target, so the final
+                     # distance of a success is near the overshoot)
+                     "median_closest_c": float(np.median(
+                         [r["min_distance_c"] for r in done])) if done else None,
                      "diverged": sum(r.get("end") == "diverged" for r in done),
                      # the episodes the model resolved (a divergence before the arrival
                      # leaves the outcome unknown): the rate among them, beside the headline
@@ -119,22 +123,26 @@ def markdown(summ: dict) -> str:
                 f"{summ['circulation']:.3g} m^2/s" if sp["street"] else "NO street")
              + f"; start and target {sp['width_c']:g} c across, "
              f"{sp['angle_deg']:g} deg from downstream; success within {sp['success_c']:g} c.",
-             "", "Diverged: the run stopped on a solver failure (a street vortex at the "
-             "trailing edge: the unsteady Kutta condition has no real root); it counts as a "
-             "failure unless the vehicle had arrived, and the last column leaves out the "
-             "episodes lost before the arrival.",
+             "", "Diverged: the run stopped where the model failed as a street vortex passed "
+             "at or along the body (the body's speed past 10 x its initial speed, or the "
+             "unsteady Kutta condition without a real root; benchmark.csv's note says "
+             "which); it counts as a failure unless the vehicle had arrived, and the last "
+             "column leaves out the episodes lost before the arrival. The run goes on 3 c "
+             "past the target, so a success's final distance is near 3 c: the closest "
+             "approach is the miss distance.",
              "", "| controller | episodes | success rate | Wilson 95 % | mean time of "
-             "successes | median final distance | diverged | rate among the resolved |",
-             "|---|---|---|---|---|---|---|---|"]
+             "successes | median final distance | median closest approach | diverged | "
+             "rate among the resolved |", "|---|---|---|---|---|---|---|---|---|"]
     for name, r in summ["controllers"].items():
         if not r["episodes"]:
-            lines.append(f"| {name} | 0 | - | - | - | - | - | - |")
+            lines.append(f"| {name} | 0 | - | - | - | - | - | - | - |")
             continue
         lo, hi = r["wilson95"]
         mt = "-" if r["mean_time_success_s"] is None else f"{r['mean_time_success_s']:.2f} s"
         lines.append(f"| {name} | {r['episodes']} | {100 * r['success_rate']:.1f} % | "
                      f"{100 * lo:.1f}-{100 * hi:.1f} % | {mt} | "
-                     f"{r['median_final_distance_c']:.2f} c | {r['diverged']} | "
+                     f"{r['median_final_distance_c']:.2f} c | {r['median_closest_c']:.2f} c | "
+                     f"{r['diverged']} | "
                      f"{_pct(r['success_rate_resolved'])} of {r['resolved']} |")
     lines += ["", "Gunnarson et al. 2021 (Nature Communications 12:7143), a cylinder wake "
               "(Navier-Stokes), swimmer at 0.8 U: "
