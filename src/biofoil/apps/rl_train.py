@@ -122,9 +122,10 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
                 if "episode" in info:
                     state["returns"].append(float(info["episode"]["r"]))
                     state["episodes"] += 1
-            if self.num_timesteps >= state["next"] or self.num_timesteps >= steps:
+            if self.num_timesteps >= state["next"]:    # one row per eval_every steps
                 state["next"] += eval_every
                 row(self.num_timesteps)
+                state["last_row"] = self.num_timesteps
             return True
 
     def row(n: int) -> None:
@@ -148,6 +149,8 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
     model = Ppo("MlpPolicy", venv, seed=seed, verbose=0, device="cpu", **PPO)
     try:
         model.learn(total_timesteps=steps, callback=Curve())
+        if state.get("last_row", 0) < steps:      # steps not a multiple of eval_every
+            row(model.num_timesteps)
     finally:
         venv.close()
     policy_from_sb3(model, _meta(seed, steps)).save(d / "final.json")
