@@ -26,21 +26,30 @@ def invoke(*argv) -> tuple[int, str, str]:
 
 
 def _registered() -> list[str]:
+    """Every command, a group's as "group sub" (e.g. "benchmark street")."""
     import typer
 
-    return sorted(typer.main.get_command(cli.app).commands)
+    names = []
+    for name, c in typer.main.get_command(cli.app).commands.items():
+        if hasattr(c, "commands"):                  # a group (typer vendors its click)
+            names += [f"{name} {sub}" for sub in c.commands]
+        else:
+            names.append(name)
+    return sorted(names)
 
 
 @pytest.mark.parametrize("cmd", sorted(set(COMMANDS) | set(_registered())))
 def test_every_command_has_quiet_and_verbose(cmd):
-    """Every registered command (not only the issue's nine) takes both flags (refusing the
-    two together is in the error battery)."""
-    code, out, _ = invoke(cmd, "--help")
+    """Every registered command (not only the issue's nine; a group's subcommands too) takes
+    both flags (refusing the two together is in the error battery)."""
+    code, out, _ = invoke(*cmd.split(), "--help")
     assert code == 0
     for flag in ("--quiet", "-q", "--verbose", "-v"):
         assert flag in out, (cmd, flag)
-    params = {p.name for p in __import__("typer").main.get_command(cli.app).commands[cmd].params}
-    assert {"quiet", "verbose"} <= params
+    c = __import__("typer").main.get_command(cli.app)
+    for part in cmd.split():
+        c = c.commands[part]
+    assert {"quiet", "verbose"} <= {p.name for p in c.params}
 
 
 def test_warnings_and_log_records_follow_the_level(capsys):
