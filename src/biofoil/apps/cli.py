@@ -225,7 +225,19 @@ def bench(out: Out, json_out: bool = typer.Option(False, "--json", help="Print t
         check_writable(output)
     from ..studies.bench import run_bench
 
-    res = run_bench(quick=quick, progress=_say(out, json_out, "bench"))
+    say = _say(out, json_out, "bench")
+    res = run_bench(quick=quick, progress=say)
+    try:                                   # [rl] 4: the environment's figures (apps.gym_bench)
+        import gymnasium  # noqa: F401
+    except ImportError:
+        res["env_throughput"] = "not measured: gymnasium (the [rl] extra) is not installed"
+    else:
+        from .gym_bench import env_throughput
+
+        say("environment throughput: one env quiet and with a busy core, the vector env")
+        res["env_throughput"] = env = env_throughput(20 if quick else 40)
+        res["vs_targets"]["env_actions_per_s"] = env["single"]["actions_per_s"]
+        res["vs_targets"]["env_busy_over_quiet"] = env["busy_ratio"]
     for k, v in res.items():  # every measured figure, not only those against the targets
         if k not in ("vs_targets", "targets"):
             out.detail(f"{k}: {json.dumps(v)}")

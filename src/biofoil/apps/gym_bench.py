@@ -4,36 +4,22 @@ dt = 0.0025 s, 0.25 s actions: 100 solver steps each), in one process quiet and 
 core busy, and of the vectorised env (biofoil.envs.make_vector_env, one worker per core).
 
 Each figure runs whole episodes from a fixed seed with a proportional steering law (the
-action -e / c clipped, so the vehicle follows its path as a learning policy would, and the
-wake grows as it does in training), counting actions over wall time after one warm-up action
+action e / c clipped, the observation's first component: the vehicle follows its path as a
+learning policy would, and the wake grows as it does in training), counting actions over wall
+time after one warm-up action
 per environment (compilation and the first reset excluded). The busy core is a child process
 spinning in a loop for the duration, ended in a ``finally`` (no process outlives the
-figure).
+figure; studies.bench_load.busy_core).
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
-import subprocess
-import sys
 import time
 
 import numpy as np
 
 ENV_SEED = 3
-
-
-@contextlib.contextmanager
-def busy_core():
-    """One other core kept busy by a spinning child process for the block's duration."""
-    p = subprocess.Popen([sys.executable, "-c", "while True: pass"])
-    try:
-        time.sleep(0.2)
-        yield
-    finally:
-        p.kill()
-        p.wait()
 
 
 def _policy(obs: np.ndarray) -> np.ndarray:
@@ -87,6 +73,8 @@ def env_throughput(n_actions: int = 40) -> dict:
     """The figures of the module docstring: ``single`` quiet and ``single_busy`` with one
     core busy (their ratio ``busy_ratio``, target >= 0.8), ``vector`` (one worker per core),
     against the issue's target of 100 actions/s at the defaults; ``loadavg`` before."""
+    from ..studies.bench_load import busy_core
+
     load = list(os.getloadavg())
     quiet = single_env_rate(n_actions)
     with busy_core():

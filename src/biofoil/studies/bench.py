@@ -26,6 +26,10 @@ TARGETS = {
     "self_propelled_mission_peak_mib": 1024.0,
     "threading_busy_over_quiet_default": 1.2,
     "startup_one_step_run_s": 1.5,
+    "training_case_speedup_vs_numpy": 25.0,
+    "non_wake_deforming_step_us_40_panels": 150.0,
+    "env_actions_per_s": 100.0,
+    "env_busy_over_quiet": 0.8,
 }
 MISSION = {"initial": {"speed": 1.0},
            "gait": {"kind": "tail-beat", "frequency_hz": 1.75, "amplitude_deg": 15.0},
@@ -295,6 +299,7 @@ def run_bench(quick: bool = False, progress=None, only=None) -> dict:
         "self_propelled_mission_peak_mib": out["self_propelled_mission"]["peak_rss_mib"],
         "threading_busy_over_quiet_default": out["threading"]["busy_over_quiet"]["auto"],
         "startup_one_step_run_s": out["startup"]["wall_s"],
+        "training_case_speedup_vs_numpy": out["fused"]["training_case"]["speedup_vs_numpy"],
     }
     if quick:
         out["vs_targets"]["note"] = ("quick: the reference-run figure is scaled linearly from "
@@ -304,13 +309,19 @@ def run_bench(quick: bool = False, progress=None, only=None) -> dict:
     return out
 
 
-EXTRA = ("threading", "startup")
-"""The figures of issue [rl] 2 and 3, which ``python -m biofoil.studies.bench [NAME ...]``
-[--quick] measures alone."""
+EXTRA = ("threading", "startup", "fused")
+"""The figures of issue [rl] 1, 2 and 3, which ``python -m biofoil.studies.bench [NAME ...]``
+[--quick] measures alone (the environment's, [rl] 4, are apps.gym_bench's: `biofoil bench`
+adds them when gymnasium is installed)."""
 
 
 def _extra(out: dict, quick: bool, note, only=EXTRA) -> None:
     from .bench_load import startup, threading_bench
+    from .bench_step import bench_fused
+
+    if "fused" in only:
+        note("fused step: training case and deforming step, fused / phases / NumPy")
+        out["fused"] = bench_fused(quick)
 
     if "threading" in only:
         note("threading: quiet and one core busy")
