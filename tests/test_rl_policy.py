@@ -41,6 +41,14 @@ def test_forward_pass_and_json_round_trip(tmp_path):
      '"activation": "tanh"}]}', "do not match"),
     ('{"format": 1, "kind": "mlp", "layers": [{"weight": [[1]], "bias": [0], '
      '"activation": "sigmoid"}]}', "activation"),
+    ("[1, 2]", "JSON object"),
+    ('{"format": 1, "kind": "mlp", "layers": []}', "no layers"),
+    ('{"format": 1, "kind": "mlp", "layers": [{"weight": [[1], [2]], "bias": [0, 0], '
+     '"activation": "identity"}]}', "2 outputs"),
+    ('{"format": 1, "kind": "mlp", "layers": [{"weight": [[NaN]], "bias": [0], '
+     '"activation": "identity"}]}', "not finite"),
+    ('{"format": 1, "kind": "mlp", "meta": {"lookahead_s": "x"}, "layers": [{"weight": '
+     '[[1]], "bias": [0], "activation": "identity"}]}', "lookahead_s"),
 ])
 def test_bad_policy_files_are_one_line(tmp_path, text, match):
     f = tmp_path / "bad.json"
@@ -49,6 +57,25 @@ def test_bad_policy_files_are_one_line(tmp_path, text, match):
         load(f)
     with pytest.raises(ConfigError, match="navigation.controller: rl"):
         make_controller("rl", ControllerContext(model=str(f)))
+
+
+def test_a_policy_trained_at_another_interval_is_refused(tmp_path):
+    f = Policy([(np.zeros((1, 8)), np.zeros(1), "identity")], "clip",
+               {"control_interval_s": 0.5}).save(tmp_path / "p.json")
+    with pytest.raises(ConfigError, match="0.5 s"):
+        make_controller("rl", ControllerContext(model=str(f), sampling_s=0.25))
+    assert make_controller("rl", ControllerContext(model=str(f), sampling_s=0.5)).name == "rl"
+
+
+def test_bad_policy_through_navigate_is_one_line(tmp_path):
+    from conftest import invoke
+
+    bad = tmp_path / "bad.json"
+    bad.write_text("[1, 2]")
+    code, _, err = invoke("navigate", "examples/case2_square.toml", "-o", tmp_path / "o",
+                          "--controller", "rl", "--model", bad)
+    assert code == 2 and "JSON object" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
 
 
 def test_features_of_a_vehicle_on_a_straight_path():

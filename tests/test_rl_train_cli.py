@@ -24,3 +24,19 @@ def test_without_the_rl_extra_it_names_the_extra(tmp_path, monkeypatch):
     out = tmp_path / "rl"
     code, _, err = invoke("rl-train", "-o", out, "--steps", "10")
     assert code == 2 and "biofoil[rl]" in err and not out.exists()
+
+
+def test_other_options_in_a_trained_directory_exit_2(tmp_path):
+    from biofoil.apps.rl_train import check_options
+
+    d = tmp_path / "rl"
+    d.mkdir()
+    check_options(d, 1000, 500)                # writes options.json
+    check_options(d, 1000, 500)                # the same: accepted
+    before = (d / "options.json").read_text()
+    code, _, err = invoke("rl-train", "-o", d, "--steps", "2000", "--eval-every", "500")
+    assert code == 2 and "--steps" in err and len(err.strip().splitlines()) == 1
+    code, _, err = invoke("rl-train", "-o", d, "--steps", "1000", "--eval-every", "250")
+    assert code == 2 and "--eval-every" in err
+    assert (d / "options.json").read_text() == before and sorted(d.iterdir()) == [
+        d / "options.json"]

@@ -48,21 +48,36 @@ def rl_train(out: Out, output: Path = typer.Option(..., "-o", "--output",
                         ("--envs", envs if envs is not None else 1, 1)):
         if v < lo:
             raise ConfigError(f"{name}: must be >= {lo} (got {v})")
+    from .rl_train import check_options
+
+    if (output / "options.json").is_file():
+        check_options(output, steps, eval_every)     # other options: exit 2, nothing written
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
         fail("rl-train needs stable-baselines3 and PyTorch, which are in the 'rl' extra: "
              "pip install 'biofoil[rl]'", 2)
     check_writable(output, directory=True)
+    from ..io import directory_lock
+    from .cli_output import interrupted
     from .rl_train import train
 
     say = out.detail if json_out else out.info
-    summary = train(output, seed_list, steps, eval_every, envs,
-                    lambda s, n, r: say(f"seed {s}: {n} steps, evaluation rms {r:.4f} c"))
+    try:
+        with directory_lock(output, "biofoil rl-train"):
+            summary = train(output, seed_list, steps, eval_every, envs,
+                            lambda s, n, r: say(f"seed {s}: {n} of {steps} steps "
+                                                f"({100 * n / steps:.0f} %), evaluation rms "
+                                                f"{r:.4f} c"))
+    except KeyboardInterrupt as exc:
+        interrupted(exc, f"finished seeds and the curve rows so far are kept in {output}; "
+                    "re-run the same command to resume (an unfinished seed restarts)")
     out.wrote(output)
     if json_out:
         print(json_text(summary))
     else:
         for r in summary["seeds"]:
-            out.info(f"seed {r['seed']}: best evaluation rms {r['best_eval_rms_c']:.4f} c "
-                     f"({r['steps']} steps, {r['wall_s']:.0f} s)")
+            b = r["best_eval_rms_c"]
+            out.info(f"seed {r['seed']}: best evaluation rms "
+                     f"{'none finite' if b is None else f'{b:.4f} c'} ({r['steps']} steps, "
+                     f"{r['wall_s']:.0f} s)")

@@ -36,11 +36,11 @@ class _EnvFactory:
         return WaypointEnv(**self.kwargs)
 
 
-def _check_n(n_envs) -> int:
+def _check_n(n_envs, caller: str) -> int:
     from ..config import ConfigError
 
     if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
-        raise ConfigError(f"make_vector_env: n_envs: expected an integer >= 1, got {n_envs!r}")
+        raise ConfigError(f"{caller}: n_envs: expected an integer >= 1, got {n_envs!r}")
     return n_envs
 
 
@@ -61,7 +61,7 @@ def make_vector_env(n_envs: int | None = None, asynchronous: bool = True, **env_
     block); its workers also end with this process."""
     import gymnasium as gym
 
-    n = _check_n(default_n_envs() if n_envs is None else n_envs)
+    n = _check_n(default_n_envs() if n_envs is None else n_envs, "make_vector_env")
     _EnvFactory(env_kwargs, os.getpid(), worker_setup=False)().close()  # bad kwargs: here
     fns = [_EnvFactory(env_kwargs, os.getpid(), worker_setup=asynchronous) for _ in range(n)]
     if not asynchronous:
@@ -78,7 +78,7 @@ def make_sb3_vec_env(n_envs: int | None = None, **env_kwargs):
     except ImportError:
         raise ImportError("make_sb3_vec_env needs stable-baselines3, which is in the 'rl' "
                           "extra: pip install 'biofoil[rl]'") from None
-    n = _check_n(default_n_envs() if n_envs is None else n_envs)
+    n = _check_n(default_n_envs() if n_envs is None else n_envs, "make_sb3_vec_env")
     _EnvFactory(env_kwargs, os.getpid(), worker_setup=False)().close()
     return SubprocVecEnv([_EnvFactory(env_kwargs, os.getpid()) for _ in range(n)],
                          start_method="spawn")

@@ -14,14 +14,16 @@ settings, errors sampled once per action): the curve's ``eval_rms_c`` is their m
 error [c]; ``mean_reward`` is the mean return of the episodes finished since the last row.
 The best policy of a seed is the one with the lowest ``eval_rms_c``.
 
-A seed whose ``done.json`` exists is not run again (resume); Ctrl-C stops the run, keeping
-the finished seeds and the rows written so far. Needs the ``[rl]`` extra
-(stable-baselines3 and PyTorch): an ImportError naming it otherwise.
+A seed whose ``done.json`` exists is not run again (resume); a seed that was interrupted
+restarts, its rows kept aside as ``curve.interrupted-N.csv`` (PPO's state is not saved
+mid-run). Ctrl-C stops the run, keeping the finished seeds and the rows written so far; every
+file is written atomically. ``DIR/options.json`` holds the options: another ``--steps`` or
+``--eval-every`` (or another version's settings) in the same DIR is a one-line error. Needs
+the ``[rl]`` extra (stable-baselines3 and PyTorch): an ImportError naming it otherwise.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from pathlib import Path
@@ -101,6 +103,7 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
     from stable_baselines3 import PPO as Ppo
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from ..io import write_text_atomic
     from .gym_vector import make_sb3_vec_env
 
     d = out / f"seed_{seed}"
@@ -108,11 +111,14 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
     if done_file.is_file():
         return json.loads(done_file.read_text())
     d.mkdir(parents=True, exist_ok=True)
+    curve = d / "curve.csv"
+    restarts = sorted(d.glob("curve.interrupted-*.csv"))
+    if curve.is_file():       # an interrupted attempt: its rows are kept aside, it restarts
+        curve.replace(d / f"curve.interrupted-{len(restarts) + 1}.csv")
     torch.set_num_threads(1)
     env = make_sb3_vec_env(n_envs, **ENV)
-    curve = d / "curve.csv"
-    with curve.open("w", newline="") as f:
-        csv.writer(f).writerow(CURVE_COLUMNS)
+    lines = [",".join(CURVE_COLUMNS)]
+    write_text_atomic(curve, lines[0] + "\n")
     state = {"best": np.inf, "returns": [], "episodes": 0, "t0": time.perf_counter(),
              "next": eval_every}
 
@@ -135,9 +141,9 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
         vals = (seed, n, round(time.perf_counter() - state["t0"], 1), state["episodes"],
                 float(np.mean(r)) if r else float("nan"), ev["eval_rms_c"], ev["eval_max_c"])
         state["returns"] = []
-        with curve.open("a", newline="") as f:
-            csv.writer(f).writerow(vals)
-        if ev["eval_rms_c"] < state["best"]:
+        lines.append(",".join(str(v) for v in vals))
+        write_text_atomic(curve, "\n".join(lines) + "\n")     # every row kept, whole file
+        if np.isfinite(ev["eval_rms_c"]) and ev["eval_rms_c"] < state["best"]:
             state["best"] = ev["eval_rms_c"]
             pol.save(d / "policy.json")
         if progress:
@@ -154,11 +160,11 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
     finally:
         venv.close()
     policy_from_sb3(model, _meta(seed, steps)).save(d / "final.json")
-    summary = {"seed": seed, "steps": steps, "best_eval_rms_c": float(state["best"]),
-               "wall_s": round(time.perf_counter() - state["t0"], 1)}
-    tmp = done_file.with_suffix(".tmp")
-    tmp.write_text(json.dumps(summary, indent=1))
-    tmp.replace(done_file)
+    best = float(state["best"]) if np.isfinite(state["best"]) else None
+    summary = {"seed": seed, "steps": steps, "best_eval_rms_c": best,
+               "wall_s": round(time.perf_counter() - state["t0"], 1),
+               "restarts": len(list(d.glob("curve.interrupted-*.csv")))}
+    write_text_atomic(done_file, json.dumps(summary, indent=1))
     return summary
 
 
@@ -166,13 +172,47 @@ def train(out, seeds=(0, 1, 2), steps: int = 100_000, eval_every: int = 10_000,
           n_envs: int | None = None, progress=None) -> dict:
     """Train every seed (resumable), then copy the best seed's best policy to
     ``out / "policy.json"`` and write ``summary.json``."""
+    from ..io import write_text_atomic
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    check_options(out, steps, eval_every)
     rows = [train_seed(out, s, steps, eval_every, n_envs, progress) for s in seeds]
-    best = min(rows, key=lambda r: r["best_eval_rms_c"])
-    src = out / f"seed_{best['seed']}" / "policy.json"
-    (out / "policy.json").write_text(src.read_text())
-    summary = {"seeds": rows, "best_seed": best["seed"], "eval_arcs": EVAL_ARCS,
-               "env": ENV, "ppo": PPO}
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    ok = [r for r in rows if r["best_eval_rms_c"] is not None]
+    summary = {"seeds": rows, "best_seed": None, "eval_arcs": EVAL_ARCS, "env": ENV,
+               "ppo": PPO}
+    if ok:
+        best = min(ok, key=lambda r: r["best_eval_rms_c"])
+        summary["best_seed"] = best["seed"]
+        src = out / f"seed_{best['seed']}" / "policy.json"
+        write_text_atomic(out / "policy.json", src.read_text())
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=1))
     return summary
+
+
+def options_record(steps: int, eval_every: int) -> dict:
+    """What decides a seed's result: the budget, the environment, PPO's settings and the
+    evaluation arcs (DIR/options.json)."""
+    return json.loads(json.dumps({"steps": steps, "eval_every": eval_every, "env": ENV,
+                                  "ppo": PPO, "eval_arcs": EVAL_ARCS}))
+
+
+def check_options(out: Path, steps: int, eval_every: int) -> None:
+    """Write DIR/options.json, or check it: a directory trained with other options is a
+    ConfigError naming the first that differs (its finished seeds would not compare)."""
+    from ..config import ConfigError
+    from ..io import write_text_atomic
+
+    rec, f = options_record(steps, eval_every), out / "options.json"
+    if not f.is_file():
+        write_text_atomic(f, json.dumps(rec, indent=1))
+        return
+    try:
+        old = json.loads(f.read_text())
+    except (OSError, ValueError):
+        raise ConfigError(f"{f}: not an options file of biofoil rl-train") from None
+    flags = {"steps": "--steps", "eval_every": "--eval-every"}
+    for k, v in rec.items():
+        if old.get(k) != v:
+            raise ConfigError(f"{flags.get(k, k)}: {out} was trained with {k} = {old.get(k)!r},"
+                              f" not {v!r}; use another directory")

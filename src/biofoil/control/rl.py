@@ -69,16 +69,29 @@ class Policy:
                  meta: dict | None = None):
         if output not in ("clip", "tanh"):
             raise ModelError(f"policy output {output!r}: expected 'clip' or 'tanh'")
+        if not layers:
+            raise ModelError("policy: no layers")
         for W, b, act in layers:
             if act not in ACTIVATIONS:
                 raise ModelError(f"policy activation {act!r}: expected one of "
                                  f"{sorted(ACTIVATIONS)}")
             if W.ndim != 2 or b.shape != (W.shape[0],):
                 raise ModelError(f"policy layer shapes {W.shape} and {b.shape} do not match")
+            if not (np.all(np.isfinite(W)) and np.all(np.isfinite(b))):
+                raise ModelError("policy: a weight is not finite")
         for (W0, _, _), (W1, _, _) in zip(layers[:-1], layers[1:], strict=True):
             if W1.shape[1] != W0.shape[0]:
                 raise ModelError(f"policy layers {W0.shape} then {W1.shape} do not chain")
-        self.layers, self.output, self.meta = layers, output, dict(meta or {})
+        if layers[-1][0].shape[0] != 1:
+            raise ModelError(f"policy: {layers[-1][0].shape[0]} outputs, expected 1 (the "
+                             "steering action)")
+        meta = dict(meta or {})
+        for k in ("lookahead_s", "control_interval_s"):
+            v = meta.get(k)
+            if v is not None and not (isinstance(v, int | float) and not isinstance(v, bool)
+                                      and math.isfinite(v) and v > 0):
+                raise ModelError(f"policy meta {k}: expected a positive number, got {v!r}")
+        self.layers, self.output, self.meta = layers, output, meta
 
     @property
     def n_inputs(self) -> int:
@@ -97,21 +110,23 @@ class Policy:
                            for W, b, a in self.layers]}
 
     def save(self, path) -> Path:
-        """Write the JSON file atomically (a temporary file renamed)."""
-        p = Path(path)
-        tmp = p.with_name(p.name + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict()))
-        tmp.replace(p)
-        return p
+        """Write the JSON file atomically (biofoil.io.write_text_atomic)."""
+        from ..io import write_text_atomic
+
+        return write_text_atomic(path, json.dumps(self.to_dict()))
 
 
 def from_dict(d: dict, where: str = "policy") -> Policy:
+    if not isinstance(d, dict):
+        raise ModelError(f"{where}: not a biofoil policy file (a JSON object expected)")
+    if d.get("format") != FORMAT or d.get("kind") != "mlp":
+        raise ModelError(f"{where}: not a biofoil policy file (format {FORMAT}, kind mlp)")
     try:
-        if d.get("format") != FORMAT or d.get("kind") != "mlp":
-            raise ModelError(f"{where}: not a biofoil policy file (format {FORMAT}, kind mlp)")
         layers = [(np.asarray(L["weight"], float), np.asarray(L["bias"], float),
                    str(L["activation"])) for L in d["layers"]]
         return Policy(layers, d.get("output", "clip"), d.get("meta"))
+    except ModelError as exc:
+        raise ModelError(f"{where}: {exc}") from None
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelError(f"{where}: not a biofoil policy file ({exc.__class__.__name__}: "
                          f"{exc})") from None
@@ -155,6 +170,11 @@ class RlController:
         if pol.n_inputs != len(OBS_LOW):
             raise ConfigError(f"{key}: rl: {where} takes {pol.n_inputs} inputs, the "
                               f"controller gives {len(OBS_LOW)}")
+        ci = pol.meta.get("control_interval_s")
+        if ci is not None and abs(ci - ctx.sampling_s) > 1e-9:
+            # its rate input and its commands' pace are those of its training interval
+            raise ConfigError(f"{key}: rl: {where} was trained with actions every {ci:g} s; "
+                              f"navigation.sampling_s is {ctx.sampling_s:g} s")
         return cls(pol, la)
 
     def reset(self) -> None:
