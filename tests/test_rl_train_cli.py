@@ -40,3 +40,24 @@ def test_other_options_in_a_trained_directory_exit_2(tmp_path):
     assert code == 2 and "--eval-every" in err
     assert (d / "options.json").read_text() == before and sorted(d.iterdir()) == [
         d / "options.json"]
+
+
+def test_learning_curves_mean_and_spread_over_seeds(tmp_path):
+    """rl_train.curves on the seeds' common steps (a seed cut short leaves its extra row
+    out) and plot_curves' PNG."""
+    from biofoil.apps.rl_train import CURVE_COLUMNS, curves, plot_curves
+
+    rms = {0: [0.4, 0.1, 0.05], 1: [0.2, 0.3]}
+    for s, vals in rms.items():
+        d = tmp_path / f"seed_{s}"
+        d.mkdir()
+        lines = [",".join(CURVE_COLUMNS)] + [f"{s},{1000 * (i + 1)},1,1,{-10 * v},{v},{2 * v}"
+                                             for i, v in enumerate(vals)]
+        (d / "curve.csv").write_text("\n".join(lines) + "\n")
+    c = curves(tmp_path)
+    assert c["steps"] == [1000, 2000] and c["seeds"] == 2
+    assert c["eval_rms_c"]["mean"] == pytest.approx([0.3, 0.2])
+    assert c["eval_rms_c"]["min"] == pytest.approx([0.2, 0.1])
+    assert c["mean_reward"]["max"] == pytest.approx([-2.0, -1.0])
+    png = plot_curves(tmp_path, tmp_path / "c.png")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -171,7 +171,8 @@ def train_seed(out: Path, seed: int, steps: int, eval_every: int, n_envs: int | 
 def train(out, seeds=(0, 1, 2), steps: int = 100_000, eval_every: int = 10_000,
           n_envs: int | None = None, progress=None) -> dict:
     """Train every seed (resumable), then copy the best seed's best policy to
-    ``out / "policy.json"`` and write ``summary.json``."""
+    ``out / "policy.json"``, draw ``learning_curves.png`` (:func:`plot_curves`) and write
+    ``summary.json`` (with the curves' mean and spread, :func:`curves`)."""
     from ..io import write_text_atomic
 
     out = Path(out)
@@ -186,6 +187,8 @@ def train(out, seeds=(0, 1, 2), steps: int = 100_000, eval_every: int = 10_000,
         summary["best_seed"] = best["seed"]
         src = out / f"seed_{best['seed']}" / "policy.json"
         write_text_atomic(out / "policy.json", src.read_text())
+    summary["curves"] = curves(out)
+    plot_curves(out, out / "learning_curves.png")
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=1))
     return summary
 
@@ -216,3 +219,44 @@ def check_options(out: Path, steps: int, eval_every: int) -> None:
         if old.get(k) != v:
             raise ConfigError(f"{flags.get(k, k)}: {out} was trained with {k} = {old.get(k)!r},"
                               f" not {v!r}; use another directory")
+
+
+def curves(out) -> dict:
+    """The seeds' learning curves of DIR (seed_S/curve.csv) on their common steps: for each
+    step the mean, min and max over seeds of ``eval_rms_c`` and ``mean_reward``."""
+    import csv
+
+    rows = {}
+    for f in sorted(Path(out).glob("seed_*/curve.csv")):
+        with f.open() as fh:
+            for r in csv.DictReader(fh):
+                rows.setdefault(int(r["steps"]), {})[int(r["seed"])] = (
+                    float(r["eval_rms_c"]), float(r["mean_reward"]))
+    n = max((len(v) for v in rows.values()), default=0)
+    steps = sorted(k for k, v in rows.items() if len(v) == n)
+    out_d = {"steps": steps, "seeds": n}
+    for i, name in enumerate(("eval_rms_c", "mean_reward")):
+        vals = np.array([[v[i] for v in rows[k].values()] for k in steps]).reshape(len(steps), n)
+        out_d[name] = {"mean": np.nanmean(vals, 1).tolist(), "min": np.nanmin(vals, 1).tolist(),
+                       "max": np.nanmax(vals, 1).tolist()}
+    return out_d
+
+
+def plot_curves(out, png) -> Path:
+    """learning_curves.png: the evaluation rms [c] (log scale) and the mean episode return
+    against environment steps, the mean over seeds with their spread (min to max)."""
+    from .plotting import pyplot, save_figure
+
+    c = curves(out)
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    for ax, key, label in ((axes[0], "eval_rms_c", "evaluation arcs: mean rms error [c]"),
+                           (axes[1], "mean_reward", "mean episode return")):
+        d = c[key]
+        ax.fill_between(c["steps"], d["min"], d["max"], alpha=0.3, label="min-max over seeds")
+        ax.plot(c["steps"], d["mean"], "o-", label=f"mean of {c['seeds']} seeds")
+        ax.set(xlabel="environment steps (0.25 s actions)", ylabel=label)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    axes[0].set_yscale("log")
+    return save_figure(fig, Path(png), dpi=110)
