@@ -443,3 +443,43 @@ def test_cli_errormap_compares_controllers_and_resumes(tmp_path):
     p = _cli(*args, "--model", other)
     assert p.returncode == 0, p.stderr
     assert run.stat().st_mtime_ns == before and nn_run.stat().st_mtime_ns != nn_before
+
+
+def test_errormap_reuse_keyed_on_code_and_policy_file(tmp_path, monkeypatch):
+    """A run file is reused only if made by the same code (batch.code_fingerprint) and, for
+    the learned policy, the same policy file (control.rl.SHIPPED here): a changed law or
+    policy flies the run again; the same inputs reuse it."""
+    import hashlib
+
+    from biofoil.control import rl
+    from biofoil.studies import batch
+
+    policy = tmp_path / "policy.json"
+    policy.write_text('{"a": 1}')
+    monkeypatch.setattr(rl, "SHIPPED", policy)
+    run = em.ArcRun(8.0, 2.2, "rl", length_c=1.0)
+    monkeypatch.setattr(em, "run_arc", lambda r, **kw: {
+        "format": em.FORMAT, "run_id": r.run_id, "run": em.asdict(r), "status": "ok"})
+    path = tmp_path / "runs" / f"{run.run_id}.json"
+    path.parent.mkdir()
+    batch.write_record(path, em.run_record(run))
+    rec = batch.read_record(path)
+    assert rec["code_sha256"] == batch.code_fingerprint()
+    assert em.finished_test([run], tmp_path)(path) and em.reusable([run], tmp_path) == 1
+    # the paper network's --model is not the policy's file
+    assert em.finished_test([run], tmp_path, model=str(tmp_path / "nn.json"))(path)
+
+    assert em.controller_fingerprint("rl") != hashlib.sha256(b"rl").hexdigest()
+    assert em.controller_fingerprint("rl", model=str(policy)) == em.controller_fingerprint("rl")
+    other = tmp_path / "other.json"
+    other.write_text('{"a": 2}')
+    assert em.controller_fingerprint("rl", model=str(other)) != em.controller_fingerprint("rl")
+
+    policy.write_text('{"a": 2}')                       # a retrained policy
+    assert not em.finished_test([run], tmp_path)(path) and em.reusable([run], tmp_path) == 0
+    policy.write_text('{"a": 1}')
+    assert em.finished_test([run], tmp_path)(path)
+    monkeypatch.setattr(batch, "code_fingerprint", lambda: "0" * 64)   # a changed law
+    assert not em.finished_test([run], tmp_path)(path)
+    assert em.write_rows([run], tmp_path, em.current_test([run], tmp_path))[0]["status"] \
+        == "missing"

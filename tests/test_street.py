@@ -222,3 +222,50 @@ def test_dask_flies_the_same_episode(quick, tmp_path):
         assert mine["record"][k] == ref["record"][k]
     for k in ("time_s", "final_distance_c"):
         assert mine["record"][k] == pytest.approx(ref["record"][k], abs=1e-6)
+
+
+def test_reuse_keyed_on_code_and_policy_file(tmp_path, monkeypatch):
+    """An episode file is reused only if made by the same code (batch.code_fingerprint) and,
+    for the learned policy, the same policy file (control.rl.SHIPPED): a changed law or
+    policy flies it again; the same inputs reuse it."""
+    from biofoil.control import rl
+    from biofoil.studies import batch
+
+    policy = tmp_path / "policy.json"
+    policy.write_text('{"a": 1}')
+    monkeypatch.setattr(rl, "SHIPPED", policy)
+    spec = sb.StreetSpec(**sb.QUICK)
+    jobs = sb.plan(spec, ["rl", "naive"], 3, 1)
+    for c, ep, key in jobs:
+        assert key["code_sha256"] == batch.code_fingerprint()
+        batch.write_record(sb.episode_path(tmp_path, c, ep.index),
+                           {"format": sb.FORMAT, "status": "ok", "key": key})
+    assert sb.reusable(sb.plan(spec, ["rl", "naive"], 3, 1), tmp_path) == 2
+    policy.write_text('{"a": 2}')                       # a retrained policy: rl flies again
+    assert sb.reusable(sb.plan(spec, ["rl"], 3, 1), tmp_path) == 0
+    assert sb.reusable(sb.plan(spec, ["naive"], 3, 1), tmp_path) == 1
+    policy.write_text('{"a": 1}')
+    assert sb.reusable(sb.plan(spec, ["rl", "naive"], 3, 1), tmp_path) == 2
+    monkeypatch.setattr(batch, "code_fingerprint", lambda: "0" * 64)   # a changed law
+    assert sb.reusable(sb.plan(spec, ["rl", "naive"], 3, 1), tmp_path) == 0
+
+
+@pytest.mark.parametrize("flag", ["--still-water", "--no-street"])
+def test_directory_made_without_a_water_option_names_it(quick, flag):
+    d, _ = quick
+    before = _files(d)
+    code, out, err = invoke("benchmark", "street", "-o", d, *ARGS, flag)
+    assert code == 2 and err.count("\n") == 1 and flag in err and "--quick" not in err, err
+    assert "without" in err and _files(d) == before
+
+
+@pytest.mark.parametrize("k,flag", [("current", "--still-water"), ("street", "--no-street")])
+def test_directory_made_with_a_water_option_names_it(tmp_path, k, flag):
+    from biofoil.config import ConfigError
+
+    spec = sb.StreetSpec(**sb.QUICK)
+    old = sb.options_record(sb.StreetSpec(**{**sb.QUICK, k: False}), ["naive"], 2, 3)
+    (tmp_path / "options.json").write_text(json.dumps(old))
+    with pytest.raises(ConfigError, match=f"made with {flag};"):
+        sb.check_directory(tmp_path, sb.options_record(spec, ["naive"], 2, 3))
+    sb.check_directory(tmp_path, old)                  # the same options: accepted

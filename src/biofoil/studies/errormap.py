@@ -85,12 +85,14 @@ def _controller(name: str, case, model: str | None, forward_model: str | None):
 def controller_fingerprint(name: str, model: str | None = None,
                            forward_model: str | None = None) -> str:
     """SHA-256 of the files that set a controller's behaviour: the paper network's model file,
-    the tuned gains (data/los_pid.json, data/mpc.json) and the MPC's forward model, or a
-    user controller's module source. A run flown with other files is flown again on resume."""
+    the tuned gains (data/los_pid.json, data/mpc.json) and the MPC's forward model, the
+    learned policy's file (``model`` or control.rl.SHIPPED), or a user controller's module
+    source. A run flown with other files is flown again on resume (the code that flies it is
+    in :func:`biofoil.studies.batch.code_fingerprint`, keyed beside it)."""
     import hashlib
     import importlib.util
 
-    from ..control import forward, network
+    from ..control import forward, network, rl
     from ..control.controllers import gains_path
 
     if name == "paper-nn":
@@ -99,13 +101,21 @@ def controller_fingerprint(name: str, model: str | None = None,
         files = [gains_path("los-pid")]
     elif name == "mpc":
         files = [gains_path("mpc"), forward_model or forward.shipped_model_path()]
+    elif name == "rl":
+        files = [model or rl.SHIPPED]
     else:
         spec = importlib.util.find_spec(name.partition(":")[0]) if ":" in name else None
         files = [spec.origin] if spec is not None and spec.origin else []
     h = hashlib.sha256(name.encode())
     for f in files:
-        h.update(Path(f).read_bytes())
+        h.update(Path(f).read_bytes() if Path(f).is_file() else b"\0missing")
     return h.hexdigest()
+
+
+def _fingerprint(name: str, model: str | None, forward_model: str | None) -> str:
+    """:func:`controller_fingerprint` of the files the run's controller is built with
+    (:func:`_controller`: ``model`` is the paper network's, not the learned policy's)."""
+    return controller_fingerprint(name, model if name == "paper-nn" else None, forward_model)
 
 
 def _fly(run: ArcRun | CaseRun, case, points, model: str | None,
@@ -186,7 +196,8 @@ def run_record(run: ArcRun | CaseRun, model: str | None = None,
     except Exception as exc:
         rec = {"format": FORMAT, "run_id": run.run_id, "run": asdict(run), "status": "failed",
                "error": f"{exc.__class__.__name__}: {exc}"}
-    rec["controller_sha256"] = controller_fingerprint(run.controller, model, forward_model)
+    rec["controller_sha256"] = _fingerprint(run.controller, model, forward_model)
+    rec["code_sha256"] = batch.code_fingerprint()
     rec["biofoil_version"] = __version__
     return rec
 
@@ -249,10 +260,11 @@ def run_errormap(runs: list[ArcRun | CaseRun], out_dir: Path, workers: int | Non
 def current_test(runs: list[ArcRun | CaseRun], out_dir: Path, model: str | None = None,
                  forward_model: str | None = None):
     """The test of a run file made by everything that would make it now: the same run
-    (radius, speed, length, dt, sampling, ...), the same controller files (their SHA-256)
-    and the same biofoil version; anything else is stale."""
+    (radius, speed, length, dt, sampling, ...), the same controller files (their SHA-256),
+    the same code (:func:`biofoil.studies.batch.code_fingerprint`) and the same biofoil
+    version; anything else is stale."""
     rdir = Path(out_dir) / "runs"
-    prints = {c: controller_fingerprint(c, model, forward_model)
+    prints = {c: _fingerprint(c, model, forward_model)
               for c in {r.controller for r in runs}}
     want = {rdir / f"{r.run_id}.json": (prints[r.controller], asdict(r)) for r in runs}
 
@@ -260,6 +272,7 @@ def current_test(runs: list[ArcRun | CaseRun], out_dir: Path, model: str | None 
         rec = read_run_file(path) if rec is None else rec
         return (rec is not None
                 and (rec.get("controller_sha256"), rec.get("run")) == want.get(Path(path))
+                and rec.get("code_sha256") == batch.code_fingerprint()
                 and rec.get("biofoil_version") == __version__)
 
     return current

@@ -305,12 +305,13 @@ def spec_dict(spec: StreetSpec) -> dict:
 
 
 def episode_key(spec: StreetSpec, ep: Episode, controller: str, prints: dict) -> dict:
-    """What makes an episode's record; a file with another key flies again."""
+    """What makes an episode's record (code: batch.code_fingerprint); another key flies again."""
     import json
 
     return json.loads(json_text({"spec": spec_dict(spec), "episode": asdict(ep),
                                  "controller": controller, "controller_sha256":
-                                 prints[controller], "biofoil_version": __version__}))
+                                 prints[controller], "code_sha256": batch.code_fingerprint(),
+                                 "biofoil_version": __version__}))
 
 
 # --------------------------------------------------------------------------------------------
@@ -399,6 +400,11 @@ def check_directory(out_dir: Path, opts: dict) -> None:
     except (OSError, ValueError):
         raise ConfigError(f"-o: {out_dir}/options.json is not readable; use another "
                           "directory") from None
+    for k, opt in (("current", "--still-water"), ("street", "--no-street")):  # True: left out
+        was = (old["spec"] if isinstance(old.get("spec"), dict) else opts["spec"]).get(k, True)
+        if was != opts["spec"].get(k, True):  # without the option: True
+            raise ConfigError(f"-o: {out_dir} holds a street benchmark made with{'out' * was} "
+                              f"{opt}; rerun it with the same options or use another directory")
     for k in ("controllers", "episodes", "seed", "spec"):
         if old.get(k) != opts[k]:
             what = "the configuration (--quick)" if k == "spec" else f"--{k}"
