@@ -1,6 +1,8 @@
 """The threading policy of the compiled kernels (issue [rl] 2; biofoil.flow.threads): its
 decision function, the load sample and the modes. No timings: speed is measured in bench."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -79,7 +81,12 @@ def test_proc_stat_reads_where_it_exists():
 def test_modes_agree_bit_for_bit():
     """Serial, auto and all give the same blob velocities bit for bit, above every threshold
     (the default's choice never changes a result); the exact panels kernel stays serial under
-    auto, and its parallel variant (all) differs in the last bit only."""
+    auto, and its parallel variant (all) differs in the last bit only. Skipped with fewer
+    than 2 numba threads (every mode would run serially)."""
+    import numba
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("one numba thread: every mode runs serially")
     rng = np.random.default_rng(3)
     m = 1300
     pos, g = rng.normal(size=(m, 2)), rng.normal(size=m)
@@ -101,3 +108,62 @@ def test_modes_agree_bit_for_bit():
     np.testing.assert_allclose(got[1][1], got[0][1], rtol=1e-14, atol=1e-15)  # all: 1 ulp
     assert np.allclose(got[0][0], sg.blob_velocity_np(pos, g, 0.01, pos), rtol=1e-9,
                        atol=1e-9)
+
+
+PARENT = """import sys, time
+from biofoil.studies import bench_load
+if sys.argv[1] == "busy":
+    with bench_load.busy_core() as p:
+        print(p.pid, flush=True)
+        time.sleep(120)
+else:
+    bench_load._child("import os, time; "
+                      f"open({sys.argv[2]!r}, 'w').write(str(os.getpid())); time.sleep(120)")
+"""
+
+
+def _gone(pid: int) -> bool:
+    """The process has exited (no /proc entry, or a zombie not yet reaped)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rpartition(")")[2].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+@pytest.mark.parametrize("what", ["busy", "child"])
+def test_bench_children_end_with_a_killed_parent(tmp_path, what):
+    """bench_load's busy core and its benchmark children watch their parent: the parent
+    SIGKILLed (it cannot pass that on), they exit within a few seconds, not spin on."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pidfile = tmp_path / "pid"
+    parent = subprocess.Popen([sys.executable, "-c", PARENT, what, str(pidfile)],
+                              stdout=subprocess.PIPE, text=True)
+    pid = None
+    try:
+        if what == "busy":
+            pid = int(parent.stdout.readline())
+        else:
+            deadline = time.monotonic() + 60
+            while not pidfile.is_file() or not pidfile.read_text():
+                assert time.monotonic() < deadline and parent.poll() is None
+                time.sleep(0.05)
+            pid = int(pidfile.read_text())
+        assert not _gone(pid)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + 5.0  # the watch polls every 0.5 s at most
+        while not _gone(pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _gone(pid), f"{what} process {pid} outlived its killed parent"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+        if pid is not None and not _gone(pid):
+            os.kill(pid, signal.SIGKILL)

@@ -27,6 +27,8 @@ def swim_child(n_steps: int) -> None:
 
 
 def _loadavg() -> list[float] | None:
+    """The 1, 5 and 15 minute load averages (also studies.bench_step's), None where there
+    are none."""
     try:
         return [round(v, 2) for v in os.getloadavg()]
     except OSError:  # pragma: no cover (no load average on this platform)
@@ -34,10 +36,14 @@ def _loadavg() -> list[float] | None:
 
 
 def _child(code: str, env: dict | None = None, timeout: float = 3600) -> dict:
+    """Run ``code`` in a fresh interpreter that watches this process (batch.watch_parent:
+    it exits if this one dies, even by SIGKILL); the JSON of its last line."""
     import json
     import subprocess
     import sys
 
+    code = (f"from biofoil.studies.batch import watch_parent; watch_parent({os.getpid()})\n"
+            + code)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=timeout, env={**os.environ, **(env or {})})
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -45,14 +51,16 @@ def _child(code: str, env: dict | None = None, timeout: float = 3600) -> dict:
 
 def busy_core():
     """A context manager: one other core kept busy (a Python busy loop in a child process,
-    ended on the way out, whatever happens)."""
+    ended on the way out, whatever happens; the loop runs while its parent is this process,
+    so it ends too if this one is killed, SIGKILL included)."""
     import contextlib
     import subprocess
     import sys
 
     @contextlib.contextmanager
     def cm():
-        p = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        p = subprocess.Popen([sys.executable, "-c",
+                              f"import os\nwhile os.getppid() == {os.getpid()}: pass"])
         try:
             time.sleep(0.2)
             yield p
@@ -78,10 +86,11 @@ def threading_bench(n_steps: int = 3000, modes=THREAD_MODES) -> dict:
                 load = _loadavg()
                 r = _child(code, {"BIOFOIL_THREADS": mode})
                 rows.append({"state": state, "threads": mode, "wall_s": r["wall_s"],
-                             "loadavg_before": load})
+                             "vortices_end": r["vortices_end"], "loadavg_before": load})
     wall = {(r["state"], r["threads"]): r["wall_s"] for r in rows}
     return {"case": "direct reference run (reference_run)", "steps": n_steps,
-            "vortices_end": n_steps, "cpu_count": os.cpu_count(), "runs": rows,
+            "vortices_end": sorted({r["vortices_end"] for r in rows}),  # measured, each run's
+            "cpu_count": os.cpu_count(), "runs": rows,
             "busy_over_quiet": {m: wall["busy", m] / wall["quiet", m] for m in modes},
             "over_1_thread": {s: {m: wall[s, m] / wall[s, "1"] for m in modes}
                               for s in ("quiet", "busy")} if "1" in modes else None}
