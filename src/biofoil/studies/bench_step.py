@@ -3,13 +3,15 @@ training case and the non-wake deforming step, fused (flow/fused.py), phase by p
 (``sim.model.FUSED = False``, the compiled path before the fusion) and on the NumPy
 reference. ``python -m biofoil.studies.bench_step [--quick]`` prints the JSON.
 
-Each time is the minimum over repeats of the median of several timings; ``loadavg`` is
-/proc/loadavg before and after (a shared machine inflates the absolute times; the ratios
-are measured in the same run). The ``*_cpu_s`` figures are the process's CPU time, which a
-busy machine stretches less than the wall time; run with OPENBLAS_NUM_THREADS=1 and
-NUMBA_NUM_THREADS=1 on a busy machine, or the NumPy reference's BLAS threads wait for the
-busy cores and its ratio comes out inflated (measured: 28.6 x by wall time, 14-16 x
-single-threaded by CPU time, the same code under the same load)."""
+Each time is the minimum over repeats of the median of several timings, the NumPy reference
+too (with fewer repeats, ``numpy_repeats``, to bound the time: 1 with --quick, 2 without);
+``loadavg`` is the 1, 5 and 15 minute load averages before and after (a shared machine
+inflates the absolute times; the ratios are measured in the same run) and ``threads`` the
+numba and BLAS thread settings the figures were taken with. The ``*_cpu_s`` figures are the
+process's CPU time, which a busy machine stretches less than the wall time; run with
+OPENBLAS_NUM_THREADS=1 and NUMBA_NUM_THREADS=1 on a busy machine, or the NumPy reference's
+BLAS threads wait for the busy cores and its ratio comes out inflated (measured: 28.6 x by
+wall time, 14-16 x single-threaded by CPU time, the same code under the same load)."""
 
 from __future__ import annotations
 
@@ -19,17 +21,31 @@ import time
 import numpy as np
 
 from ..defaults import PAPER
+from .bench_load import _loadavg
 
 TARGETS = {"training_case_s": 0.15, "training_case_speedup_vs_numpy": 25.0,
            "non_wake_deforming_step_us": 150.0}
 
 
-def _loadavg() -> str:
+def thread_settings() -> dict:
+    """numba's thread count and threading layer, the thread variables of the environment
+    and, with threadpoolctl, each BLAS / OpenMP library's thread count."""
+    import os
+
+    import numba
+
+    out = {"numba_threads": numba.get_num_threads(),
+           "env": {k: os.environ.get(k) for k in ("BIOFOIL_THREADS", "NUMBA_NUM_THREADS",
+                                                  "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                                  "MKL_NUM_THREADS")}}
     try:
-        with open("/proc/loadavg") as f:
-            return f.read().strip()
-    except OSError:
-        return ""
+        from threadpoolctl import threadpool_info
+
+        out["blas"] = [{k: i.get(k) for k in ("user_api", "internal_api", "num_threads")}
+                       for i in threadpool_info()]
+    except ImportError:  # pragma: no cover (a dependency of scikit-learn)
+        out["blas"] = None
+    return out
 
 
 def _best(fn, repeats: int, inner: int) -> float:
@@ -92,9 +108,10 @@ def bench_fused(quick: bool = False) -> dict:
     """The figures (module docstring) as a JSON-ready dict."""
     from ..sim import model
 
-    reps = 2 if quick else 3
+    reps, np_reps = (2, 1) if quick else (3, 2)
     was = model.FUSED
-    out: dict = {"loadavg_before": _loadavg(), "targets": TARGETS}
+    out: dict = {"loadavg_before": _loadavg(), "targets": TARGETS, "repeats": reps,
+                 "numpy_repeats": np_reps, "threads": thread_settings()}
     try:
         _fused(True)
         training_case()  # compile outside the timing
@@ -106,7 +123,7 @@ def bench_fused(quick: bool = False) -> dict:
             _fused(on)
             tc[name] = min(training_case_cpu() for _ in range(reps))
         _fused(True)
-        tc["numpy_s"] = training_case("numpy")
+        tc["numpy_s"] = _best(lambda: training_case("numpy"), np_reps, 1)
         tc["numpy_cpu_s"] = training_case_cpu("numpy") if not quick else None
         if tc["numpy_cpu_s"]:
             tc["cpu_speedup_vs_numpy"] = tc["numpy_cpu_s"] / tc["fused_cpu_s"]
@@ -120,7 +137,8 @@ def bench_fused(quick: bool = False) -> dict:
             _fused(on)
             one = deforming_stepper(backend)
             one()
-            ds[name] = 1e6 * _best(one, reps, 3 if backend == "numpy" else 20)
+            ds[name] = 1e6 * _best(one, np_reps if backend == "numpy" else reps,
+                                   3 if backend == "numpy" else 20)
         ds["speedup_vs_numpy"] = ds["numpy_us"] / ds["fused_us"]
         ds["fused_over_phases"] = ds["fused_us"] / ds["phases_us"]
         out["deforming_step"] = ds
