@@ -167,6 +167,10 @@ def test_naive_in_the_protocol():
     assert "naive" in BUILTIN
     with pytest.raises(ConfigError, match="--controllers: naive has no option 'ki'"):
         make_controller("naive", ControllerContext(), {"ki": 1.0}, "--controllers")
+    for given, missing in (("target_x", "target_y"), ("target_y", "target_x")):
+        with pytest.raises(ConfigError, match=f"--controllers: naive option '{given}' needs "
+                                              f"'{missing}' too"):
+            make_controller("naive", ControllerContext(), {given: 1.0}, "--controllers")
 
 
 def test_episodes_deterministic_and_across_the_street():

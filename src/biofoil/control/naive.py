@@ -56,6 +56,11 @@ class Naive:
             if not opts.get(k, getattr(cls, k)) > 0:
                 raise ConfigError(f"{key}: naive option {k!r} must be > 0 (got "
                                   f"{opts.get(k)!r})")
+        given = [k for k in ("target_x", "target_y") if opts.get(k) is not None]
+        if len(given) == 1:  # half a point: not silently the path's end
+            other = "target_y" if given == ["target_x"] else "target_x"
+            raise ConfigError(f"{key}: naive option {given[0]!r} needs {other!r} too (the "
+                              "target point [m]); give both or neither")
         return cls(**opts)
 
     def reset(self) -> None:
