@@ -43,7 +43,16 @@ def spline_operators(x: np.ndarray, s: np.ndarray,
     knots ``x`` (increasing) at points ``s`` in [x[0], x[-1]]: scipy's CubicSpline(x, eye)
     to round-off, without importing scipy.interpolate (a third of a one-step run's start-up;
     issue [rl] 3). With ``scipy`` (the NumPy reference's skin) or fewer than 4 knots:
-    CubicSpline itself."""
+    CubicSpline itself.
+
+    The equations (C. de Boor, A Practical Guide to Splines, Springer, 1978, ch. IV, "Piecewise
+    cubic interpolation", and its CUBSPL routine; scipy's CubicSpline solves the same system):
+    the knot slopes m_i from the tridiagonal rows dx_i m_(i-1) + 2 (dx_(i-1) + dx_i) m_i +
+    dx_(i-1) m_(i+1) = 3 (dx_i [x_(i-1), x_i] + dx_(i-1) [x_i, x_(i+1)]) (dx_i = x_(i+1) - x_i,
+    [.,.] the divided difference), closed by the not-a-knot ends (the third derivative
+    continuous across x_1 and x_(n-2)); on each interval the cubic in Hermite form,
+    y_k + m_k z + c1 z^2 + c0 z^3 with t = (m_k + m_(k+1) - 2 [x_k, x_(k+1)]) / dx_k,
+    c0 = t / dx_k, c1 = ([x_k, x_(k+1)] - m_k) / dx_k - t."""
     n = len(x)
     if scipy or n < 4:
         from scipy.interpolate import CubicSpline

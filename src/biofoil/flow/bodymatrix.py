@@ -175,6 +175,8 @@ def body_matrices(panels: Panels, backend: str = "numba") -> BodyMatrices:
         return BodyMatrices(An, None, At, Bn, Bt, anchor, phi_src, phi_bound, path, path_w,
                             panels.nodes[i_le].copy(), None, S, phi_rigid, int(i_le),
                             panels.perimeter, Ainv, Ainv_Bn, G)
+    # the NumPy reference from here on; _matrices repeats these formulas compiled (tested
+    # equal: tests/unit/test_singularities.py test_compiled_body_matrices_match_reference)
     i_le = panels.i_le
     c_le = panels.mid[i_le]
     anchor = c_le + 0.125 * panels.perimeter * panels.normal[i_le]
@@ -215,7 +217,9 @@ def body_matrices(panels: Panels, backend: str = "numba") -> BodyMatrices:
 def _matrices(nodes, mid, nrm, tan, P, x16, w16, glx, glw):
     """The compiled branch of :func:`body_matrices` in one pass: the same kernels
     (singularities.self_matrices, anchor_potentials, dense_solve) and the same elementwise
-    formulas and BLAS products (np.dot is the BLAS NumPy's @ calls)."""
+    formulas and BLAS products (np.dot is the BLAS NumPy's @ calls). A copy of
+    body_matrices' reference branch: change both (test_compiled_body_matrices_match_reference
+    holds them equal)."""
     n = mid.shape[0]
     An, At, Bn, Bt, S, TH = singularities.self_matrices(nodes, mid, nrm, tan)
     i_le = np.argmin(nodes[:-1, 0])
@@ -248,7 +252,8 @@ def _matrices(nodes, mid, nrm, tan, P, x16, w16, glx, glw):
 @njit(cache=True, error_model="numpy")
 def panel_arrays(nodes):
     """body.geometry.Panels.from_nodes' arrays (mid, tangent, normal, length) compiled: the
-    same elementwise formulas."""
+    same elementwise formulas, a copy of from_nodes' (change both; tests/test_fused.py
+    test_compiled_panels_and_dense_solve_bit_for_bit holds them equal bit for bit)."""
     n = nodes.shape[0] - 1
     mid = np.empty((n, 2))
     tan = np.empty((n, 2))

@@ -27,7 +27,9 @@ bisector's angle and the wedge's half-sector, which the caller passes in.
 
 Anything unusual (a free vortex inside the body, an iteration that did not converge, a
 Kutta quadratic without a real root, non-finite values) returns a status other than
-CONVERGED, and the caller solves the instant phase by phase instead (sim/fused_step.py).
+CONVERGED, and the caller solves the instant phase by phase instead
+(``sim.model.UnsteadyFlow._solve_fused`` returns None, and ``UnsteadyFlow.solve`` runs the
+phases).
 
 Core module: numpy + numba.
 """
