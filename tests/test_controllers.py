@@ -449,6 +449,7 @@ def test_errormap_reuse_keyed_on_code_and_policy_file(tmp_path, monkeypatch):
     """A run file is reused only if made by the same code (batch.code_fingerprint) and, for
     the learned policy, the same policy file (control.rl.SHIPPED here): a changed law or
     policy flies the run again; the same inputs reuse it."""
+    import dataclasses
     import hashlib
 
     from biofoil.control import rl
@@ -459,7 +460,7 @@ def test_errormap_reuse_keyed_on_code_and_policy_file(tmp_path, monkeypatch):
     monkeypatch.setattr(rl, "SHIPPED", policy)
     run = em.ArcRun(8.0, 2.2, "rl", length_c=1.0)
     monkeypatch.setattr(em, "run_arc", lambda r, **kw: {
-        "format": em.FORMAT, "run_id": r.run_id, "run": em.asdict(r), "status": "ok"})
+        "format": em.FORMAT, "run_id": r.run_id, "run": dataclasses.asdict(r), "status": "ok"})
     path = tmp_path / "runs" / f"{run.run_id}.json"
     path.parent.mkdir()
     batch.write_record(path, em.run_record(run))

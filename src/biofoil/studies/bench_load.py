@@ -26,7 +26,7 @@ def swim_child(n_steps: int) -> None:
     print(json.dumps({"wall_s": wall, "vortices_end": m}))
 
 
-def _loadavg() -> list[float] | None:
+def loadavg() -> list[float] | None:
     """The 1, 5 and 15 minute load averages (also studies.bench_step's), None where there
     are none."""
     try:
@@ -83,7 +83,7 @@ def threading_bench(n_steps: int = 3000, modes=THREAD_MODES) -> dict:
 
         with busy_core() if state == "busy" else contextlib.nullcontext():
             for mode in modes:
-                load = _loadavg()
+                load = loadavg()
                 r = _child(code, {"BIOFOIL_THREADS": mode})
                 rows.append({"state": state, "threads": mode, "wall_s": r["wall_s"],
                              "vortices_end": r["vortices_end"], "loadavg_before": load})
@@ -134,7 +134,7 @@ def startup(repeats: int = 3) -> dict:
                "-q"]
         subprocess.run(cmd, check=True, capture_output=True, timeout=600, env=env)  # warm
         walls, cpus = [], []
-        load = _loadavg()
+        load = loadavg()
         for _ in range(repeats):
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from ..defaults import PAPER
-from .bench_load import _loadavg
+from .bench_load import loadavg
 
 TARGETS = {"training_case_s": 0.15, "training_case_speedup_vs_numpy": 25.0,
            "non_wake_deforming_step_us": 150.0}
@@ -110,7 +110,7 @@ def bench_fused(quick: bool = False) -> dict:
 
     reps, np_reps = (2, 1) if quick else (3, 2)
     was = model.FUSED
-    out: dict = {"loadavg_before": _loadavg(), "targets": TARGETS, "repeats": reps,
+    out: dict = {"loadavg_before": loadavg(), "targets": TARGETS, "repeats": reps,
                  "numpy_repeats": np_reps, "threads": thread_settings()}
     try:
         _fused(True)
@@ -144,7 +144,7 @@ def bench_fused(quick: bool = False) -> dict:
         out["deforming_step"] = ds
     finally:
         model.FUSED = was
-    out["loadavg_after"] = _loadavg()
+    out["loadavg_after"] = loadavg()
     return out
 
 
