@@ -103,6 +103,18 @@ def test_a_record_from_other_inputs_is_stale(tmp_path):
         "paper-nn")
 
 
+def test_a_record_from_other_code_is_stale(tmp_path, monkeypatch):
+    """The key carries the physics and control code's fingerprint (batch.code_fingerprint):
+    a changed law flies the figure again instead of reusing its record."""
+    run = paper.FigureRun("fig8", quick=True)
+    rec = {"format": paper.FORMAT, "run_id": run.run_id, "key": paper.run_key(run),
+           "status": "ok", "min_y_mid_c": -0.1}
+    batch.write_record(tmp_path / f"{run.run_id}.json", json.loads(json.dumps(rec)))
+    assert paper.read_figure(tmp_path, run) is not None
+    monkeypatch.setattr(batch, "code_fingerprint", lambda: "0" * 64)
+    assert paper.read_figure(tmp_path, run) is None
+
+
 def test_bad_output_and_workers_refused(tmp_path):
     blocker = tmp_path / "blocker"
     blocker.write_text("x")

@@ -106,7 +106,8 @@ def arc_runs(quick: bool = False) -> list:
 # --------------------------------------------------------------------------------------------
 def run_key(run: FigureRun) -> dict:
     """Everything that makes a figure run's record; a record with another key is stale."""
-    key = {"run": asdict(run), "settings": SETTINGS, "biofoil_version": __version__}
+    key = {"run": asdict(run), "settings": SETTINGS, "biofoil_version": __version__,
+           "code_sha256": batch.code_fingerprint()}   # a changed law flies the run again
     if run.case:
         key["controller_sha256"] = em.controller_fingerprint("paper-nn")
         key["waypoints"] = em.PAPER_CASES[run.case]["points"]
