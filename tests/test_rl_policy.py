@@ -154,3 +154,17 @@ def test_controller_vector_is_the_envs_observation(current):
         obs, *_ = env.step([a])
         np.testing.assert_allclose(ctrl.vector(nav()), obs, rtol=0, atol=1e-6)
     assert abs(obs[6]) > 0.01        # the rate component is exercised
+
+
+def test_the_shipped_policy_loads_and_steers_toward_the_path():
+    """biofoil/data/rl_policy.json (docs/envs.md "A learned policy"): trained at the paper's
+    0.25 s sampling and 1 s look-ahead; a vehicle left of a straight path (observation
+    component 0 > 0) is steered toward it (a positive command turns it clockwise, toward a
+    path on its starboard side)."""
+    ctrl = make_controller("rl")
+    assert ctrl.policy.meta["control_interval_s"] == 0.25 and ctrl.lookahead_s == 1.0
+    o = np.zeros(8)
+    o[3] = 1.7                                 # V / c
+    left, right = o.copy(), o.copy()
+    left[0], right[0] = 0.5, -0.5
+    assert ctrl.policy.act(left)[0] > 0 > ctrl.policy.act(right)[0]
