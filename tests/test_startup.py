@@ -41,3 +41,21 @@ def test_one_step_run_imports_no_heavy_package(tmp_path):
 
     with xr.open_dataset(tmp_path / "o.nc", engine="h5netcdf") as ds:
         assert ds.sizes["time"] == 1 and ds.attrs["status"] == "completed"
+
+
+def test_a_bad_case_is_refused_without_the_heavy_imports(tmp_path):
+    """The one-line error of a bad case (exit 2) loads neither scipy.interpolate (the path's
+    spline, now imported where a path is built) nor the other heavy packages."""
+    case = tmp_path / "bad.toml"
+    case.write_text("[solver]\nt_end = 0.001\n")          # shorter than the default dt
+    code = ("import sys, json\nfrom biofoil.apps.cli import main\ntry:\n"
+            f"    main(['run', {str(case)!r}, '-o', {str(tmp_path / 'o.nc')!r}, '-q'])\n"
+            "except SystemExit as e:\n    assert e.code == 2, e.code\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('xarray', 'pandas', 'dask', 'matplotlib', 'sklearn') or m in "
+            "('scipy.interpolate', 'scipy.optimize'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "dt" in out.stderr and json.loads(out.stdout.strip().splitlines()[-1]) == []
+    assert not (tmp_path / "o.nc").exists()

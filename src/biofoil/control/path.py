@@ -7,7 +7,6 @@ paper's look-ahead point (step 2 of :mod:`biofoil.control.navigation`). Moved ou
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 
 class PathError(ValueError):
@@ -51,6 +50,8 @@ class Path2D:
         if np.any(seg <= 1e-12 * max(1.0, np.abs(p).max())):
             i = int(np.argmin(seg))
             raise PathError(f"waypoints.points: consecutive duplicates at index {i} and {i + 1}")
+        from scipy.interpolate import CubicSpline  # here: 0.4 s of imports a run need not pay
+
         u = np.concatenate([[0.0], np.cumsum(seg)])
         sp = CubicSpline(u, p, bc_type="natural")
         uu = np.linspace(0.0, u[-1], n_dense)
