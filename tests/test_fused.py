@@ -160,32 +160,20 @@ def test_compiled_panels_and_dense_solve_bit_for_bit():
 
 
 def test_vectorised_blob_sums_are_wakepanels_bit_for_bit():
-    """fused's control-point velocities and surface potential (the blob sums turned round
-    so that they vectorise) give wakepanel's values bit for bit."""
+    """The blob sums turned round so that they vectorise (wakepanel.blob_sums, which the
+    control-point velocities and the surface potential use, fused or phase by phase) give
+    singularities.blob_sum's values point by point, bit for bit."""
     from biofoil.flow import wakepanel
-    from biofoil.flow.bodymatrix import GL_W, GL_X, body_matrices, panels_of
-    from biofoil.sim.model import rotation
+    from biofoil.flow.singularities import blob_sum
 
     rng = np.random.default_rng(7)
-    c = make_flow(parse_case(PLUNGE))._contour
-    pan, R = panels_of(c), rotation(0.0)
-    mats = body_matrices(pan)
+    pts = rng.normal(size=(41, 2))
     for m in (0, 1, 37, 300):
         sx, sy = 1.0 + rng.normal(size=m), rng.normal(size=m)
-        sg, beta = 0.01 * rng.normal(size=m), rng.normal(size=m)
-        beta[::3] = np.nan
-        v = rng.normal(size=(pan.n, 2))
-        a = wakepanel.control_point_velocities(sx, sy, sg, 1e-4, pan.mid, pan.normal,
-                                               pan.tangent, v)
-        b = fused.control_point_velocities(sx, sy, sg, 1e-4, pan.mid, pan.normal,
-                                           pan.tangent, v)
-        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-        args = (pan.nodes, mats.i_le, R, mats.le_node, mats.anchor, mats.path, mats.path_w,
-                mats.phi_src, float(mats.phi_bound), rng.normal(size=pan.n), 0.3,
-                rng.normal(size=pan.n), pan.length, sx, sy, sg, beta, 1e-4, pan.nodes[0],
-                0.02, 0.1, 0.5, GL_X, GL_W)
-        a, b = wakepanel.lifting_potential(*args), fused.lifting_potential(*args)
-        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1], equal_nan=True)
+        sg = 0.01 * rng.normal(size=m)
+        U, V = wakepanel.blob_sums(pts[:, 0].copy(), pts[:, 1].copy(), sx, sy, sg, 1e-4)
+        ref = np.array([blob_sum(x, y, sx, sy, sg, 1e-4) for x, y in pts])
+        assert np.array_equal(U, ref[:, 0]) and np.array_equal(V, ref[:, 1])
 
 
 def test_fused_with_a_current_sensors_and_a_field_grid(monkeypatch):

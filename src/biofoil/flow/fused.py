@@ -52,12 +52,6 @@ VORTEX_INSIDE = 4
 
 
 @njit(cache=True, error_model="numpy")
-def _wrap(a):
-    """a wrapped into [-pi, pi) (wakepanel's, numpy.remainder semantics)."""
-    return a + math.pi - TWO_PI * math.floor((a + math.pi) / TWO_PI) - math.pi
-
-
-@njit(cache=True, error_model="numpy")
 def _clamp(theta, bisector, half_sector):
     """panel._clamp_to_exterior without a side, with Python's float remainder (its
     defaults.wrap_angle)."""
@@ -97,112 +91,6 @@ def any_inside(pos, nodes):
     return False
 
 
-@njit(cache=True, error_model="numpy")
-def blob_sums(px, py, sx, sy, sg, core2):
-    """2 pi times the velocity of the Krasny blobs (sx, sy, sg) at each point (px, py):
-    singularities.blob_sum for every point, with the loops the other way round (the blobs
-    outside, the points inside: it vectorises over the points). Each point's sums take the
-    same operations in the same order (blob j ascending), so the values are blob_sum's bit
-    for bit. Returns (u, v)."""
-    n = px.shape[0]
-    u = np.zeros(n)
-    v = np.zeros(n)
-    for j in range(sx.shape[0]):
-        xj = sx[j]
-        yj = sy[j]
-        gj = sg[j]
-        for i in range(n):
-            dx = px[i] - xj
-            dy = py[i] - yj
-            w = gj / (dx * dx + dy * dy + core2)
-            u[i] -= w * dy
-            v[i] += w * dx
-    return u, v
-
-
-@njit(cache=True, error_model="numpy")
-def control_point_velocities(sx, sy, sg, core2, mid, nrm, tan, v_cp):
-    """wakepanel.control_point_velocities with the blob sums of :func:`blob_sums` (the same
-    values): (Fn, Ft, Vn, Vt, vscale)."""
-    n = mid.shape[0]
-    U, V = blob_sums(mid[:, 0].copy(), mid[:, 1].copy(), sx, sy, sg, core2)
-    Fn = np.empty(n)
-    Ft = np.empty(n)
-    Vn = np.empty(n)
-    Vt = np.empty(n)
-    scale = 1e-300
-    for i in range(n):
-        u = U[i] / TWO_PI
-        v = V[i] / TWO_PI
-        Fn[i] = u * nrm[i, 0] + v * nrm[i, 1]
-        Ft[i] = u * tan[i, 0] + v * tan[i, 1]
-        Vn[i] = v_cp[i, 0] * nrm[i, 0] + v_cp[i, 1] * nrm[i, 1]
-        Vt[i] = v_cp[i, 0] * tan[i, 0] + v_cp[i, 1] * tan[i, 1]
-        scale = max(scale, abs(u), abs(v), abs(v_cp[i, 0]), abs(v_cp[i, 1]))
-    return Fn, Ft, Vn, Vt, scale
-
-
-@njit(cache=True, error_model="numpy")
-def lifting_potential(nodes, i_le, R, le_node, anchor_b, path_b, path_w_b, phi_src,
-                      phi_bound, sigma, gamma, Qt, length, sx, sy, sg, beta_prev, core2, te,
-                      delta, theta_w, gamma_w, glx, glw):
-    """wakepanel.lifting_potential (the surface potential after Eq. 5: the anchor's
-    analytic value, the line integral to the centre of panel i_le, the surface
-    integration) with the free vortices' line integral by :func:`blob_sums` (the same
-    values). Returns (phi, unwrapped free-vortex angles)."""
-    x0 = nodes[i_le, 0] - (R[0, 0] * le_node[0] + R[0, 1] * le_node[1])
-    y0 = nodes[i_le, 1] - (R[1, 0] * le_node[0] + R[1, 1] * le_node[1])
-    ax = x0 + R[0, 0] * anchor_b[0] + R[0, 1] * anchor_b[1]
-    ay = y0 + R[1, 0] * anchor_b[0] + R[1, 1] * anchor_b[1]
-    G = path_b.shape[0]
-    path = np.empty((G, 2))
-    pw = np.empty((G, 2))
-    for g in range(G):
-        path[g, 0] = x0 + R[0, 0] * path_b[g, 0] + R[0, 1] * path_b[g, 1]
-        path[g, 1] = y0 + R[1, 0] * path_b[g, 0] + R[1, 1] * path_b[g, 1]
-        pw[g, 0] = R[0, 0] * path_w_b[g, 0] + R[0, 1] * path_w_b[g, 1]
-        pw[g, 1] = R[1, 0] * path_w_b[g, 0] + R[1, 1] * path_w_b[g, 1]
-    phi_c = gamma * phi_bound
-    for j in range(sigma.shape[0]):
-        phi_c += phi_src[j] * sigma[j]
-    m = sx.shape[0]
-    beta = np.empty(m)
-    if m:
-        # wakepanel.wake_potential: sum_j Gamma_j beta_j / 2 pi at the anchor, beta_j
-        # unwrapped against the last step's, plus the line integral of the blobs' velocity
-        acc = 0.0
-        for j in range(m):
-            dx = sx[j] - ax
-            dy = sy[j] - ay
-            raw = math.atan2(R[0, 1] * dx + R[1, 1] * dy, R[0, 0] * dx + R[1, 0] * dy)
-            bp = beta_prev[j]
-            b = raw if math.isnan(bp) else bp + _wrap(raw - bp)
-            beta[j] = b
-            acc += sg[j] * b
-        acc /= TWO_PI
-        U, V = blob_sums(path[:, 0].copy(), path[:, 1].copy(), sx, sy, sg, core2)
-        for g in range(G):
-            acc += (U[g] * pw[g, 0] + V[g] * pw[g, 1]) / TWO_PI
-        phi_c += acc
-    if gamma_w != 0.0:
-        ex = math.cos(theta_w)
-        ey = math.sin(theta_w)
-        wx = te[0] + delta * ex
-        wy = te[1] + delta * ey
-        # body-frame components of te - A and w_end - A
-        pa0 = R[0, 0] * (te[0] - ax) + R[1, 0] * (te[1] - ay)
-        pa1 = R[0, 1] * (te[0] - ax) + R[1, 1] * (te[1] - ay)
-        pb0 = R[0, 0] * (wx - ax) + R[1, 0] * (wy - ay)
-        pb1 = R[0, 1] * (wx - ax) + R[1, 1] * (wy - ay)
-        phi_c += gamma_w * wakepanel.segment_angle_integral(pa0, pa1, pb0, pb1, glx,
-                                                            glw) / TWO_PI
-        for g in range(G):
-            L, th = panel_log_angle(path[g, 0], path[g, 1], te[0], te[1], ex, ey, delta)
-            _, _, ux, uy = unit_panel_velocities(L, th, ex, ey)
-            phi_c += (gamma_w * ux / TWO_PI) * pw[g, 0] + (gamma_w * uy / TWO_PI) * pw[g, 1]
-    return wakepanel.integrate_surface_potential(phi_c, Qt, length, i_le), beta
-
-
 def backward(h1, h2, h3, n_hist, dt):
     """loads.dphi_dt of the history (h3, h2, h1) (latest first), ``n_hist`` levels of it."""
     if n_hist >= 3:
@@ -235,7 +123,8 @@ def instant(nodes, mid, tan, nrm, length, v_cp, v_te, R, x0, y0, bis, half_ext,
                 0.0, 0.0, e0)
     sx = pos[:, 0].copy()
     sy = pos[:, 1].copy()
-    Fn, Ft, Vn, Vt, vscale = control_point_velocities(sx, sy, sg, core2, mid, nrm, tan, v_cp)
+    Fn, Ft, Vn, Vt, vscale = wakepanel.control_point_velocities(sx, sy, sg, core2, mid, nrm,
+                                                                tan, v_cp)
     te = nodes[0].copy()
     if has_guess:
         delta = g_delta
@@ -275,7 +164,7 @@ def instant(nodes, mid, tan, nrm, length, v_cp, v_te, R, x0, y0, bis, half_ext,
     # the Kutta residual's parts (kutta.residual, evaluated by the caller)
     kres = np.array([Qt[0] - Vt[0], Qt[n - 1] - Vt[n - 1], L1, L0, np.dot(wl, Qt)])
     res_n = np.abs(Qn - Vn).max() / vscale
-    phi, beta = lifting_potential(
+    phi, beta = wakepanel.lifting_potential(
         nodes, i_le, R, le_node, anchor, path, path_w, phi_src, phi_bound, sigma, gamma, Qt,
         length, sx, sy, sg, sbeta, core2, te, delta, theta_w, gamma_w, glx, glw)
     # Eq. 5 with dphi/dt by the backward difference of the potentials (loads.dphi_dt)

@@ -206,6 +206,29 @@ def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, error_model="numpy")
+def blob_sums(px, py, sx, sy, sg, core2):
+    """2 pi times the velocity of the Krasny blobs (sx, sy, sg) at each point (px, py):
+    blob_sum for every point, with the loops the other way round (the blobs
+    outside, the points inside: it vectorises over the points). Each point's sums take the
+    same operations in the same order (blob j ascending), so the values are blob_sum's bit
+    for bit. Returns (u, v)."""
+    n = px.shape[0]
+    u = np.zeros(n)
+    v = np.zeros(n)
+    for j in range(sx.shape[0]):
+        xj = sx[j]
+        yj = sy[j]
+        gj = sg[j]
+        for i in range(n):
+            dx = px[i] - xj
+            dy = py[i] - yj
+            w = gj / (dx * dx + dy * dy + core2)
+            u[i] -= w * dy
+            v[i] += w * dx
+    return u, v
+
+
+@njit(cache=True, error_model="numpy")
 def wake_potential(sx, sy, sg, beta_prev, core2, ax, ay, r00, r01, r10, r11, path, path_w,
                    beta):
     """The free vortices' share of the potential at the centre of panel i_le
@@ -227,9 +250,9 @@ def wake_potential(sx, sy, sg, beta_prev, core2, ax, ay, r00, r01, r10, r11, pat
         beta[j] = b
         acc += sg[j] * b
     acc /= TWO_PI
+    U, V = blob_sums(path[:, 0].copy(), path[:, 1].copy(), sx, sy, sg, core2)
     for g in range(path.shape[0]):
-        u, v = blob_sum(path[g, 0], path[g, 1], sx, sy, sg, core2)
-        acc += (u * path_w[g, 0] + v * path_w[g, 1]) / TWO_PI
+        acc += (U[g] * path_w[g, 0] + V[g] * path_w[g, 1]) / TWO_PI
     return acc
 
 
@@ -338,18 +361,19 @@ def place(contour, refx, refy, theta, x0, y0, u0, v0, omega, shape_velocity):
 @njit(cache=True, error_model="numpy")
 def control_point_velocities(sx, sy, sg, core2, mid, nrm, tan, v_cp):
     """Normal / tangential components at the control points of the free vortices' velocity
-    (Krasny blobs, singularities.blob_velocity) and of the surface velocity, and the velocity
-    scale max(|v_cp|, |F|) of the residual: (Fn, Ft, Vn, Vt, vscale)."""
+    (Krasny blobs, singularities.blob_velocity, by :func:`blob_sums`) and of the surface
+    velocity, and the velocity scale max(|v_cp|, |F|) of the residual: (Fn, Ft, Vn, Vt,
+    vscale)."""
     n = mid.shape[0]
+    U, V = blob_sums(mid[:, 0].copy(), mid[:, 1].copy(), sx, sy, sg, core2)
     Fn = np.empty(n)
     Ft = np.empty(n)
     Vn = np.empty(n)
     Vt = np.empty(n)
     scale = 1e-300
     for i in range(n):
-        u, v = blob_sum(mid[i, 0], mid[i, 1], sx, sy, sg, core2)
-        u /= TWO_PI
-        v /= TWO_PI
+        u = U[i] / TWO_PI
+        v = V[i] / TWO_PI
         Fn[i] = u * nrm[i, 0] + v * nrm[i, 1]
         Ft[i] = u * tan[i, 0] + v * tan[i, 1]
         Vn[i] = v_cp[i, 0] * nrm[i, 0] + v_cp[i, 1] * nrm[i, 1]
