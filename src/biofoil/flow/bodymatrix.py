@@ -253,7 +253,8 @@ def _matrices(nodes, mid, nrm, tan, P, x16, w16, glx, glw):
 def panel_arrays(nodes):
     """body.geometry.Panels.from_nodes' arrays (mid, tangent, normal, length) compiled: the
     same elementwise formulas, a copy of from_nodes' (change both; tests/test_fused.py
-    test_compiled_panels_and_dense_solve_bit_for_bit holds them equal bit for bit)."""
+    test_compiled_panels_and_dense_solve_bit_for_bit holds them equal bit for bit); also the
+    panels of wakepanel.place."""
     n = nodes.shape[0] - 1
     mid = np.empty((n, 2))
     tan = np.empty((n, 2))

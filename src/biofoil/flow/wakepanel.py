@@ -29,6 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .bodymatrix import panel_arrays
 from .singularities import TWO_PI, blob_sum, panel_log_angle, panel_uv, unit_panel_velocities
 
 # status codes of :func:`iterate`
@@ -321,25 +322,12 @@ def place(contour, refx, refy, theta, x0, y0, u0, v0, omega, shape_velocity):
         by = contour[k, 1] - refy
         nodes[k, 0] = x0 + c * bx - s * by
         nodes[k, 1] = y0 + s * bx + c * by
-    mid = np.empty((n, 2))
-    tan = np.empty((n, 2))
-    nrm = np.empty((n, 2))
-    length = np.empty(n)
+    mid, tan, nrm, length = panel_arrays(nodes)     # bodymatrix: Panels.from_nodes compiled
     v_cp = np.empty((n, 2))
     deform = shape_velocity.shape[0] == n1
     for k in range(n):
-        dx = nodes[k + 1, 0] - nodes[k, 0]
-        dy = nodes[k + 1, 1] - nodes[k, 1]
-        l = math.hypot(dx, dy)
-        length[k] = l
-        tan[k, 0] = dx / l
-        tan[k, 1] = dy / l
-        nrm[k, 0] = -dy / l
-        nrm[k, 1] = dx / l
-        mx = 0.5 * (nodes[k + 1, 0] + nodes[k, 0])
-        my = 0.5 * (nodes[k + 1, 1] + nodes[k, 1])
-        mid[k, 0] = mx
-        mid[k, 1] = my
+        mx = mid[k, 0]
+        my = mid[k, 1]
         vx = u0 - omega * (my - y0)
         vy = v0 + omega * (mx - x0)
         if deform:

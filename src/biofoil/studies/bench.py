@@ -38,7 +38,8 @@ MISSION = {"initial": {"speed": 1.0},
 drag, the far wake amalgamated (the free-swimming default), dt = 0.0025 s."""
 
 
-def _timeit(fn, repeats: int, inner: int) -> float:
+def best_median(fn, repeats: int, inner: int) -> float:
+    """The minimum over ``repeats`` of the median of ``inner`` timings of ``fn()`` [s]."""
     best = np.inf
     for _ in range(repeats):
         ts = []
@@ -68,10 +69,10 @@ def wake_kernel(ms, repeats, numpy_max_m):
         pos = rng.normal(size=(m, 2))
         g = rng.normal(size=m)
         blob_velocity(pos[:10], g[:10], 0.01, pos[:10])  # compile outside the timing
-        t_nb = _timeit(lambda pos=pos, g=g: blob_velocity(pos, g, 0.01, pos), repeats, 3)
+        t_nb = best_median(lambda pos=pos, g=g: blob_velocity(pos, g, 0.01, pos), repeats, 3)
         row = {"M": m, "numba_s": t_nb, "numba_pairs_per_s": m * m / t_nb}
         if m <= numpy_max_m:
-            t_np = _timeit(lambda pos=pos, g=g: blob_velocity_np(pos, g, 0.01, pos),
+            t_np = best_median(lambda pos=pos, g=g: blob_velocity_np(pos, g, 0.01, pos),
                            max(1, repeats - 1), 1)
             row.update({"numpy_s": t_np, "numpy_pairs_per_s": m * m / t_np,
                         "speedup": t_np / t_nb})
@@ -116,10 +117,10 @@ def step_time(ms, repeats, reference_max_m):
             flow.advance(flow.solve(PAPER.dt, pose))
 
         one()
-        t_nb = _timeit(one, repeats, 5)
+        t_nb = best_median(one, repeats, 5)
         row = {"M": m, "numba_ms": 1e3 * t_nb}
         if m <= reference_max_m:
-            t_np = _timeit(lambda: one("numpy"), max(1, repeats - 1), 2)
+            t_np = best_median(lambda: one("numpy"), max(1, repeats - 1), 2)
             row.update({"numpy_ms": 1e3 * t_np, "speedup": t_np / t_nb})
         rows.append(row)
     return rows
@@ -163,8 +164,8 @@ def deforming_step(repeats):
         flow.advance(flow.solve(PAPER.dt, pose, vb.contour_rate(th, 1.0)))
 
     one()
-    t_nb = _timeit(one, repeats, 5)
-    t_np = _timeit(lambda: one("numpy"), max(1, repeats - 1), 3)
+    t_nb = best_median(one, repeats, 5)
+    t_np = best_median(lambda: one("numpy"), max(1, repeats - 1), 3)
     return {"numba_ms": 1e3 * t_nb, "numpy_ms": 1e3 * t_np, "speedup": t_np / t_nb}
 
 

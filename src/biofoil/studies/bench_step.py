@@ -15,12 +15,12 @@ wall time, 14-16 x single-threaded by CPU time, the same code under the same loa
 
 from __future__ import annotations
 
-import statistics
 import time
 
 import numpy as np
 
 from ..defaults import PAPER
+from .bench import best_median
 from .bench_load import loadavg
 
 TARGETS = {"training_case_s": 0.15, "training_case_speedup_vs_numpy": 25.0,
@@ -46,18 +46,6 @@ def thread_settings() -> dict:
     except ImportError:  # pragma: no cover (a dependency of scikit-learn)
         out["blas"] = None
     return out
-
-
-def _best(fn, repeats: int, inner: int) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        ts = []
-        for _ in range(inner):
-            t = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t)
-        best = min(best, statistics.median(ts))
-    return best
 
 
 def _fused(on: bool):
@@ -118,12 +106,12 @@ def bench_fused(quick: bool = False) -> dict:
         tc = {}
         for name, on in (("fused_s", True), ("phases_s", False)):
             _fused(on)
-            tc[name] = _best(training_case, reps, 1)
+            tc[name] = best_median(training_case, reps, 1)
         for name, on in (("fused_cpu_s", True), ("phases_cpu_s", False)):
             _fused(on)
             tc[name] = min(training_case_cpu() for _ in range(reps))
         _fused(True)
-        tc["numpy_s"] = _best(lambda: training_case("numpy"), np_reps, 1)
+        tc["numpy_s"] = best_median(lambda: training_case("numpy"), np_reps, 1)
         tc["numpy_cpu_s"] = training_case_cpu("numpy") if not quick else None
         if tc["numpy_cpu_s"]:
             tc["cpu_speedup_vs_numpy"] = tc["numpy_cpu_s"] / tc["fused_cpu_s"]
@@ -137,7 +125,7 @@ def bench_fused(quick: bool = False) -> dict:
             _fused(on)
             one = deforming_stepper(backend)
             one()
-            ds[name] = 1e6 * _best(one, np_reps if backend == "numpy" else reps,
+            ds[name] = 1e6 * best_median(one, np_reps if backend == "numpy" else reps,
                                    3 if backend == "numpy" else 20)
         ds["speedup_vs_numpy"] = ds["numpy_us"] / ds["fused_us"]
         ds["fused_over_phases"] = ds["fused_us"] / ds["phases_us"]
