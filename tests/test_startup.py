@@ -24,19 +24,28 @@ def test_spline_operators_are_cubicsplines(nv):
     np.testing.assert_allclose(der, sp(s, 1), rtol=0, atol=1e-13 * nv)
 
 
+HEAVY = ("('xarray', 'pandas', 'dask', 'matplotlib', 'sklearn')",
+         "('scipy.interpolate', 'scipy.optimize')")
+
+
+def _heavy_imports(case, out, code_ok: str) -> tuple[list, str]:
+    """`biofoil run CASE -o OUT -q` in a fresh interpreter: the heavy modules it imported
+    and its stderr; ``code_ok`` the assertion on its exit code ``e.code``."""
+    code = ("import sys, json\nfrom biofoil.apps.cli import main\ntry:\n"
+            f"    main(['run', {str(case)!r}, '-o', {str(out)!r}, '-q'])\n"
+            f"except SystemExit as e:\n    assert {code_ok}, e.code\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{HEAVY[0]} or m in {HEAVY[1]})))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1]), p.stderr
+
+
 def test_one_step_run_imports_no_heavy_package(tmp_path):
     case = tmp_path / "one.toml"
     case.write_text(STARTUP_CASE)
-    code = ("import sys, json\nfrom biofoil.apps.cli import main\ntry:\n"
-            f"    main(['run', {str(case)!r}, '-o', {str(tmp_path / 'o.nc')!r}, '-q'])\n"
-            "except SystemExit as e:\n    assert not e.code, e.code\n"
-            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('xarray', 'pandas', 'dask', 'matplotlib', 'sklearn') or m in "
-            "('scipy.interpolate', 'scipy.optimize'))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=600)
-    assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+    assert _heavy_imports(case, tmp_path / "o.nc", "not e.code")[0] == []
     import xarray as xr
 
     with xr.open_dataset(tmp_path / "o.nc", engine="h5netcdf") as ds:
@@ -48,14 +57,6 @@ def test_a_bad_case_is_refused_without_the_heavy_imports(tmp_path):
     spline, now imported where a path is built) nor the other heavy packages."""
     case = tmp_path / "bad.toml"
     case.write_text("[solver]\nt_end = 0.001\n")          # shorter than the default dt
-    code = ("import sys, json\nfrom biofoil.apps.cli import main\ntry:\n"
-            f"    main(['run', {str(case)!r}, '-o', {str(tmp_path / 'o.nc')!r}, '-q'])\n"
-            "except SystemExit as e:\n    assert e.code == 2, e.code\n"
-            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('xarray', 'pandas', 'dask', 'matplotlib', 'sklearn') or m in "
-            "('scipy.interpolate', 'scipy.optimize'))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=600)
-    assert out.returncode == 0, out.stderr
-    assert "dt" in out.stderr and json.loads(out.stdout.strip().splitlines()[-1]) == []
+    mods, err = _heavy_imports(case, tmp_path / "o.nc", "e.code == 2")
+    assert "dt" in err and mods == []
     assert not (tmp_path / "o.nc").exists()
