@@ -303,7 +303,18 @@ app.add_typer(benchmark_app, name="benchmark")  # `biofoil benchmark street` (cl
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point: :func:`run_app` on ``argv`` (default: sys.argv[1:])."""
+    """Console-script entry point: :func:`run_app` on ``argv`` (default: sys.argv[1:]).
+
+    The interpreter's exit ends with a cyclic garbage collection over every object, numba's
+    type system's included: 0.37 s of a one-step ``run``'s 1.8 s (issue [rl] 3). The process
+    ends there, so the objects alive at exit are frozen first (:func:`gc.freeze`, the last
+    exit handler): the collection skips them, while refcounting still releases them, and
+    every file the package writes is closed (and renamed into place) before then."""
+    import atexit
+    import gc
+
+    atexit.unregister(gc.freeze)  # once, however often main runs in one process (tests)
+    atexit.register(gc.freeze)
     run_app(app, argv)
 
 
