@@ -223,7 +223,7 @@ def bench(out: Out, json_out: bool = typer.Option(False, "--json", help="Print t
     """Speed benchmarks: wake kernel, step time, reference run, training cases."""
     if output is not None:
         check_writable(output)
-    from ..studies.bench import run_bench
+    from ..studies.bench import run_bench, verdicts
 
     say = _say(out, json_out, "bench")
     res = run_bench(quick=quick, progress=say)
@@ -238,8 +238,15 @@ def bench(out: Out, json_out: bool = typer.Option(False, "--json", help="Print t
         res["env_throughput"] = env = env_throughput(20 if quick else 40)
         res["vs_targets"]["env_actions_per_s"] = env["single"]["actions_per_s"]
         res["vs_targets"]["env_busy_over_quiet"] = env["busy_ratio"]
+    res["verdicts"] = verdicts(res["vs_targets"], res["targets"])
+    prof = res.get("fused", {}).get("step_profile")
+    if prof:  # what stands in the way of the step's targets, largest part first
+        res["in_the_way"] = sorted(({"part": k, "share": v, "us_per_step":
+                                     prof["parts_us_per_step"][k]}
+                                    for k, v in prof["shares"].items()),
+                                   key=lambda r: -r["share"])
     for k, v in res.items():  # every measured figure, not only those against the targets
-        if k not in ("vs_targets", "targets"):
+        if k not in ("vs_targets", "targets", "verdicts"):
             out.detail(f"{k}: {json.dumps(v)}")
     text = json_text(res, indent=2)
     if output is not None:
@@ -248,9 +255,16 @@ def bench(out: Out, json_out: bool = typer.Option(False, "--json", help="Print t
         typer.echo(text)
     else:
         for k, v in res["vs_targets"].items():
-            if k != "note":
-                t = res["targets"].get(k)
-                typer.echo(f"{k}: {v:.4g}" + (f" (target {t:g})" if t is not None else ""))
+            if k == "note":
+                continue
+            line, vd = f"{k}: {v:.4g}", res["verdicts"].get(k)
+            if vd and vd["met"] is not None:
+                line += (f" (target {vd['bound']} {vd['target']:g}: "
+                         + ("met)" if vd["met"] else f"{vd['factor_off']:.2f} x off)"))
+            typer.echo(line)
+        for r in res.get("in_the_way", [])[:4]:
+            typer.echo(f"in the way (training case): {r['part']} {100 * r['share']:.0f} %, "
+                       f"{r['us_per_step']:.0f} us a step")
 
 
 @command

@@ -31,6 +31,30 @@ TARGETS = {
     "env_actions_per_s": 100.0,
     "env_busy_over_quiet": 0.8,
 }
+AT_LEAST = frozenset({"wake_kernel_pairs_per_s_M5000", "wake_kernel_speedup_vs_numpy_M5000",
+                      "training_case_speedup_vs_numpy", "env_actions_per_s",
+                      "env_busy_over_quiet"})
+"""The targets that are lower bounds; the others are upper bounds."""
+
+
+def verdicts(measured: dict, targets: dict = TARGETS) -> dict:
+    """Each target against its figure in ``measured`` (``vs_targets``): the bound ("at most"
+    or "at least"), the figure, whether it is met, and ``factor_off``, the factor it is off by
+    (the figure over the target for an upper bound, the target over the figure for a lower
+    one: 1 or less is met, 1.5 is 50 % short); figures not measured are None."""
+    out = {}
+    for key, target in targets.items():
+        v = measured.get(key)
+        upper = key not in AT_LEAST
+        row = {"bound": "at most" if upper else "at least", "target": target, "measured": None,
+               "met": None, "factor_off": None}
+        if isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v):
+            off = v / target if upper else (target / v if v > 0 else float("inf"))
+            row.update(measured=v, met=bool(off <= 1.0), factor_off=off)
+        out[key] = row
+    return out
+
+
 MISSION = {"initial": {"speed": 1.0},
            "gait": {"kind": "tail-beat", "frequency_hz": 1.75, "amplitude_deg": 15.0},
            "drag": {"model": "ittc57"}, "output": {"n_snapshots": 0}}
@@ -321,8 +345,12 @@ def _extra(out: dict, quick: bool, note, only=EXTRA) -> None:
     from .bench_step import bench_fused
 
     if "fused" in only:
+        from .bench_step import step_profile
+
         note("fused step: training case and deforming step, fused / phases / NumPy")
         out["fused"] = bench_fused(quick)
+        note("step profile: where a training case's time goes")
+        out["fused"]["step_profile"] = step_profile()
 
     if "threading" in only:
         note("threading: quiet and one core busy")

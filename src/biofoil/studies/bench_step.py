@@ -136,6 +136,86 @@ def bench_fused(quick: bool = False) -> dict:
     return out
 
 
+PROFILE_PARTS = {
+    "body_matrices": "the body's influence matrices and inverses, rebuilt when the shape "
+                     "changes (UnsteadyFlow.set_shape)",
+    "placement": "the panels and control-point velocities at the pose (UnsteadyFlow.place)",
+    "fused_instant": "wake out of the body, the N + 3 solve with its double iteration, the "
+                     "Kutta condition and Eq. 5 loads in one call (UnsteadyFlow._solve_fused)",
+    "phase_fallback": "instants the fused call handed back, solved phase by phase",
+    "far_field_kernel": "the body's panels on the wake (farfield.panels_velocity_far)",
+    "blob_kernel": "the wake on itself (singularities.blob_velocity)",
+    "shed_convect": "shedding, convection and amalgamation (UnsteadyFlow.advance less the two "
+                    "kernels)",
+    "deformation": "the vertebrae's contour and its rate at t (Swimmer.deform)",
+    "recorders": "the histories, impulse, bound energy and deformation work "
+                 "(sim.record's recorders)",
+    "other": "the rest: body dynamics and coupling, added mass, the clock's loop and checks",
+}
+"""The parts :func:`step_profile` splits a training case's wall time into."""
+
+
+def step_profile() -> dict:
+    """Where a paper training case's wall time goes (issue [rl] 1, "what the profile shows in
+    the way"): one training case (bench.training_cases' first, fused path, compiled and warm)
+    with the functions of :data:`PROFILE_PARTS` wrapped in wall-clock timers (exclusive
+    times: a part that calls another is charged without it; the timers' own cost, about a
+    microsecond a call, lands in the parts). Returns the total, each part's seconds and
+    microseconds per step, and its share."""
+    from ..flow import singularities
+    from ..sim import freeswim, model, record
+
+    spent = dict.fromkeys(PROFILE_PARTS, 0.0)
+    calls = dict.fromkeys(PROFILE_PARTS, 0)
+    stack: list[float] = []   # time charged to the callees of each open timer
+
+    def timed(fn, part):
+        def wrapper(*a, **k):
+            t0 = time.perf_counter()
+            stack.append(0.0)
+            try:
+                return fn(*a, **k)
+            finally:
+                dt = time.perf_counter() - t0
+                inner = stack.pop()
+                spent[part] += dt - inner
+                calls[part] += 1
+                if stack:
+                    stack[-1] += dt
+        return wrapper
+
+    targets = [(model.UnsteadyFlow, "set_shape", "body_matrices"),
+               (model.UnsteadyFlow, "place", "placement"),
+               (model.UnsteadyFlow, "_solve_fused", "fused_instant"),
+               (model.UnsteadyFlow, "solve", "phase_fallback"),
+               (model, "panels_velocity_far", "far_field_kernel"),
+               (model, "blob_velocity", "blob_kernel"),
+               (model.UnsteadyFlow, "advance", "shed_convect"),
+               (freeswim.Swimmer, "deform", "deformation"),
+               (record.VehicleRecorder, "record", "recorders"),
+               (record.WorkRecorder, "record", "recorders"),
+               (record.SnapshotRecorder, "record", "recorders")]
+    assert singularities.blob_velocity is model.blob_velocity  # the one the step calls
+    saved = [(obj, name, obj.__dict__[name] if isinstance(obj, type) else getattr(obj, name))
+             for obj, name, _ in targets]
+    training_case()  # compiled and warm
+    try:
+        for (obj, name, part), (_, _, fn) in zip(targets, saved, strict=True):
+            setattr(obj, name, timed(fn, part))
+        t0 = time.perf_counter()
+        training_case()
+        total = time.perf_counter() - t0
+    finally:
+        for obj, name, fn in saved:
+            setattr(obj, name, fn)
+    spent["other"] = total - sum(v for k, v in spent.items() if k != "other")
+    n = calls["deformation"]  # one deformation a step
+    return {"case": "paper training case (bench.training_cases' first), fused, warm",
+            "steps": n, "total_s": total, "calls": {k: v for k, v in calls.items() if v},
+            "parts_s": spent, "parts_us_per_step": {k: 1e6 * v / n for k, v in spent.items()},
+            "shares": {k: v / total for k, v in spent.items()}, "descriptions": PROFILE_PARTS}
+
+
 if __name__ == "__main__":  # pragma: no cover - a command
     import json
     import sys
