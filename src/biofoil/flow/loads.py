@@ -72,3 +72,24 @@ def pressure_and_loads(q, v_surface, dphidt, u_ref, normal, length, mid, mx, my)
         fy += f1
         m += (mid[i, 0] - mx) * f1 - (mid[i, 1] - my) * f0
     return cp, fx, fy, m
+
+
+@njit(cache=True, error_model="numpy")
+def surface_integrals(v_cp, normal, length, cp, phi, mid, x0, y0, u0, v0, omega):
+    """The closed integrals over the panels (midpoint rule) of sim.record's power and energy
+    diagnostics in one pass, compiled: (sum cp (V . n) l, sum phi (V . n) l, sum cp
+    ((V - V_rigid) . n) l), V the control points' velocity, V_rigid = (u0 - omega (y - y0),
+    v0 + omega (x - x0)) the rigid motion about (x0, y0). sim.record's NumPy formulas are the
+    reference (tests/unit/test_record_kernels.py)."""
+    s_p = 0.0
+    s_e = 0.0
+    s_d = 0.0
+    for i in range(length.shape[0]):
+        vn = v_cp[i, 0] * normal[i, 0] + v_cp[i, 1] * normal[i, 1]
+        vrx = u0 - omega * (mid[i, 1] - y0)
+        vry = v0 + omega * (mid[i, 0] - x0)
+        vdn = (v_cp[i, 0] - vrx) * normal[i, 0] + (v_cp[i, 1] - vry) * normal[i, 1]
+        s_p += cp[i] * vn * length[i]
+        s_e += phi[i] * vn * length[i]
+        s_d += cp[i] * vdn * length[i]
+    return s_p, s_e, s_d

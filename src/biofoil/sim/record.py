@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..flow.loads import surface_integrals
 from ..flow.wake import fluid_impulse
 from .clock import Recorder, StepOutput
 from .model import StepResult
@@ -35,30 +36,46 @@ def te_pressure_jump(cp: np.ndarray) -> float:
     return float(abs(cp[0] - cp[-1]) / max(float(np.abs(cp).max()), 1e-300))
 
 
-def surface_power(r: StepResult, rho: float, u_ref: float) -> float:
+def _integrals(r: StepResult) -> tuple[float, float, float]:
+    """flow.loads.surface_integrals of the instant (compiled; each function below keeps
+    its NumPy formula as the reference, backend="numpy")."""
+    pan, p = r.panels, r.pose
+    return surface_integrals(r.v_cp, pan.normal, pan.length, r.cp, r.sol.phi, pan.mid,
+                             float(p.x), float(p.y), float(p.u), float(p.v), float(p.omega))
+
+
+def surface_power(r: StepResult, rho: float, u_ref: float, backend: str = "numba") -> float:
     """Rate of work of the body surface on the fluid per unit span [W/m]: closed integral of
     p (V . n) ds with the Eq. 5 pressure and the surface velocity V (rigid motion and
     deformation; the surface pushes the fluid with p n ds). Garrick's heave power is the
     reference (docs/validation.md)."""
+    if backend != "numpy":
+        return 0.5 * rho * u_ref**2 * _integrals(r)[0]
     vn = np.einsum("ik,ik->i", r.v_cp, r.panels.normal)
     return 0.5 * rho * u_ref**2 * float(np.sum(r.cp * vn * r.panels.length))
 
 
-def bound_kinetic_energy(r: StepResult, rho: float, span: float) -> float:
+def bound_kinetic_energy(r: StepResult, rho: float, span: float,
+                         backend: str = "numba") -> float:
     """Kinetic energy of the fluid bound to the body [J], whole span: -(rho / 2) (closed
     integral of phi (V . n) ds) (Lamb, *Hydrodynamics*, 1932, art. 45), V . n the surface's
     normal velocity (= the fluid's, Eq. 1): the whole kinetic energy of the fluid for a body
     without a wake (the added-mass energy, checked against the exact value of a
     Karman-Trefftz section); with circulation the surface term of a potential cut at the
     trailing edge (docs/method.md)."""
+    if backend != "numpy":
+        return -0.5 * rho * span * _integrals(r)[1]
     vn = np.einsum("ik,ik->i", r.v_cp, r.panels.normal)
     return -0.5 * rho * span * float(np.sum(r.sol.phi * vn * r.panels.length))
 
 
-def deformation_power(r: StepResult, rho: float, span: float, u_ref: float) -> float:
+def deformation_power(r: StepResult, rho: float, span: float, u_ref: float,
+                      backend: str = "numba") -> float:
     """Rate of work of the surface on the fluid beyond the rigid motion [W], whole span:
     closed integral of p (V - V_rigid) . n ds (the surface pushes the fluid with p n ds),
     p by Eq. 5."""
+    if backend != "numpy":
+        return 0.5 * rho * u_ref**2 * span * _integrals(r)[2]
     pan, p = r.panels, r.pose
     rel = pan.mid - np.array([p.x, p.y])
     vr = np.column_stack([p.u - p.omega * rel[:, 1], p.v + p.omega * rel[:, 0]])
@@ -140,7 +157,8 @@ class Record:
                           ("kutta_fallback", float(r.sol.kutta_fallback))):
             getattr(self, name).append(val)
         self.te_pressure_jump.append(te_pressure_jump(r.cp))
-        self.power.append(self.span_factor() * surface_power(r, self.rho, self.u_ref))
+        self.power.append(self.span_factor() * surface_power(r, self.rho, self.u_ref,
+                                                             self.backend))
         self.cp.append(r.cp.copy())
         if frame is None:
             self.panel_x.append(r.panels.mid[:, 0].copy())
@@ -283,7 +301,8 @@ class VehicleRecorder(FlowRecorder):
         p = r.pose
         rec.kinetic_energy_body.append(0.5 * self.mass * (p.u**2 + p.v**2)
                                        + 0.5 * self.inertia * p.omega**2)
-        rec.kinetic_energy_fluid.append(bound_kinetic_energy(r, self.rho, self.span))
+        rec.kinetic_energy_fluid.append(bound_kinetic_energy(r, self.rho, self.span,
+                                                             self.backend))
         rec.work_deformation.append(float("nan"))  # WorkRecorder fills it in
         drag = out.extra.get("drag", (0.0, 0.0))
         rec.drag_x.append(float(drag[0]))
@@ -305,11 +324,11 @@ class WorkRecorder(Recorder):
 
     def __init__(self, rec: FreeRecord, swimmer):
         self.rec, self.span, self.rho = rec, swimmer.span, swimmer.flow.rho
-        self.u_ref = swimmer.flow.u_ref
+        self.u_ref, self.backend = swimmer.flow.u_ref, swimmer.flow.backend
         self.work, self._last = 0.0, None
 
     def record(self, out: StepOutput) -> None:
-        power = deformation_power(out.instant, self.rho, self.span, self.u_ref)
+        power = deformation_power(out.instant, self.rho, self.span, self.u_ref, self.backend)
         if self._last is not None:
             self.work += 0.5 * (power + self._last[1]) * (out.t - self._last[0])
         self._last = (out.t, power)
