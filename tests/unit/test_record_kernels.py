@@ -1,5 +1,6 @@
 """The recorders' compiled surface integrals (flow.loads.surface_integrals) against their NumPy
-formulas (sim.record, backend="numpy") on instants of a deforming free run (it yaws as the tail deflects)."""
+formulas (sim.record, backend="numpy") on instants of a deforming free run (it yaws as the
+tail deflects)."""
 
 import numpy as np
 import pytest
