@@ -6,7 +6,7 @@ import math
 import pytest
 
 from biofoil.studies import bench
-from biofoil.studies.bench_step import PROFILE_PARTS, step_profile
+from biofoil.studies.bench_step import PROFILE_PARTS, profile_targets, step_profile
 
 
 def test_verdicts_upper_and_lower_bounds():
@@ -39,18 +39,37 @@ def test_every_lower_bound_is_a_target():
     assert bench.AT_LEAST <= set(bench.TARGETS)
 
 
-def test_step_profile_accounts_for_the_whole_case_and_restores_the_step():
-    from biofoil.sim import model, record
+def _owned():
+    return [(o, n, o.__dict__[n] if isinstance(o, type) else getattr(o, n))
+            for o, n, _ in profile_targets()]
 
-    before = (model.UnsteadyFlow.__dict__["place"], model.blob_velocity,
-              record.WorkRecorder.__dict__["record"])
+
+def test_step_profile_times_the_fused_step_and_restores_it():
+    before = _owned()
     p = step_profile()
-    assert (model.UnsteadyFlow.__dict__["place"], model.blob_velocity,
-            record.WorkRecorder.__dict__["record"]) == before
+    assert all(a[2] is b[2] for a, b in zip(before, _owned(), strict=True))
     assert p["steps"] == 700
     assert set(p["parts_s"]) == set(PROFILE_PARTS)
-    # exclusive times: every timed part is positive and they add up to the total
-    assert all(p["parts_s"][k] > 0 for k in PROFILE_PARTS if k != "phase_fallback")
-    assert sum(p["parts_s"].values()) == pytest.approx(p["total_s"], rel=1e-9)
-    assert sum(p["shares"].values()) == pytest.approx(1.0, rel=1e-9)
+    # the wrapping left the fused path on: every instant went through it, none handed back
+    assert p["calls"]["fused_instant"] == 700 and p["fused_handed_back"] == 0
     assert p["calls"]["placement"] == 700 and p["calls"]["recorders"] == 3 * 700
+    # exclusive times: each timed part positive, and the untimed rest too (a part charged
+    # twice would eat into it)
+    assert all(p["parts_s"][k] > 0 for k in PROFILE_PARTS)
+    assert p["parts_s"]["other"] < 0.5 * p["total_s"]
+
+
+def test_step_profile_restores_the_step_when_the_case_fails():
+    from biofoil.sim import freeswim
+
+    before = _owned()
+    calls = []
+
+    def case():
+        calls.append(1)
+        if len(calls) == 2:   # the timed run (the first is the warm-up)
+            freeswim.Swimmer.deform(None, 0.0)
+
+    with pytest.raises(Exception):  # noqa: B017 (whatever the bare call raises)
+        step_profile(case)
+    assert all(a[2] is b[2] for a, b in zip(before, _owned(), strict=True))

@@ -53,3 +53,19 @@ def test_deformation_power_is_zero_for_a_rigid_surface(instants):
     scale = abs(record.surface_power(rr, 1000.0, 1.0))
     assert abs(record.deformation_power(rr, 1000.0, 1.0, 1.0)) <= 1e-12 * scale
     assert abs(record.deformation_power(r, 1000.0, 1.0, 1.0)) > 1e-6 * scale
+
+
+def test_numpy_backend_runs_the_numpy_formulas(monkeypatch):
+    """A run on the NumPy reference never calls the compiled integrals, and records the same
+    power and energy histories to round-off as the compiled run."""
+    case = parse_case({"schedule": {"times": [0.0025, 0.02], "theta_te_deg": [0.0, 3.0]},
+                       "solver": {"t_end": 0.02}, "output": {"n_snapshots": 0}})
+    fast = run_free(case).arrays()
+
+    def refuse(*a):
+        raise AssertionError("compiled surface integrals called on the NumPy backend")
+
+    monkeypatch.setattr(record, "surface_integrals", refuse)
+    ref = run_free(case, backend="numpy").arrays()
+    for k in ("power", "kinetic_energy_fluid", "work_deformation"):
+        np.testing.assert_allclose(fast[k], ref[k], rtol=1e-8, atol=1e-10)

@@ -257,10 +257,12 @@ def bench(out: Out, json_out: bool = typer.Option(False, "--json", help="Print t
         for k, v in res["vs_targets"].items():
             if k == "note":
                 continue
-            line, vd = f"{k}: {v:.4g}", res["verdicts"].get(k)
-            if vd and vd["met"] is not None:
+            vd = res["verdicts"].get(k)
+            line = f"{k}: " + (f"{v:.4g}" if isinstance(v, int | float) else str(v))
+            if vd:
                 line += (f" (target {vd['bound']} {vd['target']:g}: "
-                         + ("met)" if vd["met"] else f"{vd['factor_off']:.2f} x off)"))
+                         + ("not measured)" if vd["met"] is None else "met)" if vd["met"]
+                            else f"{vd['factor_off']:.2f} x off)"))
             typer.echo(line)
         for r in res.get("in_the_way", [])[:4]:
             typer.echo(f"in the way (training case): {r['part']} {100 * r['share']:.0f} %, "
@@ -321,9 +323,12 @@ def main(argv: list[str] | None = None) -> None:
 
     The interpreter's exit ends with a cyclic garbage collection over every object, numba's
     type system's included: 0.37 s of a one-step ``run``'s 1.8 s (issue [rl] 3). The process
-    ends there, so the objects alive at exit are frozen first (:func:`gc.freeze`, the last
-    exit handler): the collection skips them, while refcounting still releases them, and
-    every file the package writes is closed (and renamed into place) before then."""
+    ends there, so the objects alive at exit are frozen first (:func:`gc.freeze`, an exit
+    handler registered before the command runs, so it runs after every handler the command
+    registers): that collection skips them, refcounting still releases them, and every file
+    the package writes is closed (and renamed into place) by its own ``with`` block before.
+    Only an object in a reference cycle whose ``__del__`` would still have work to do is
+    left unfinalized; the package leaves none."""
     import atexit
     import gc
 

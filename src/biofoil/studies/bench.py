@@ -4,6 +4,7 @@ timings. Targets (2-core machine) are reported beside the measurements."""
 
 from __future__ import annotations
 
+import numbers
 import os
 import platform
 import statistics
@@ -48,7 +49,7 @@ def verdicts(measured: dict, targets: dict = TARGETS) -> dict:
         upper = key not in AT_LEAST
         row = {"bound": "at most" if upper else "at least", "target": target, "measured": None,
                "met": None, "factor_off": None}
-        if isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v):
+        if isinstance(v, numbers.Real) and not isinstance(v, bool) and np.isfinite(v):
             off = v / target if upper else (target / v if v > 0 else float("inf"))
             row.update(measured=v, met=bool(off <= 1.0), factor_off=off)
         out[key] = row

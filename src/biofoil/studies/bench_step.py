@@ -142,7 +142,9 @@ PROFILE_PARTS = {
     "placement": "the panels and control-point velocities at the pose (UnsteadyFlow.place)",
     "fused_instant": "wake out of the body, the N + 3 solve with its double iteration, the "
                      "Kutta condition and Eq. 5 loads in one call (UnsteadyFlow._solve_fused)",
-    "phase_fallback": "instants the fused call handed back, solved phase by phase",
+    "solve_dispatch": "UnsteadyFlow.solve's own work (the fused path's rule) and the "
+                      "instants the fused call handed back, solved phase by phase "
+                      "(counted: fused_handed_back)",
     "far_field_kernel": "the body's panels on the wake (farfield.panels_velocity_far)",
     "blob_kernel": "the wake on itself (singularities.blob_velocity)",
     "shed_convect": "shedding, convection and amalgamation (UnsteadyFlow.advance less the two "
@@ -155,18 +157,46 @@ PROFILE_PARTS = {
 """The parts :func:`step_profile` splits a training case's wall time into."""
 
 
-def step_profile() -> dict:
-    """Where a paper training case's wall time goes (issue [rl] 1, "what the profile shows in
-    the way"): one training case (bench.training_cases' first, fused path, compiled and warm)
-    with the functions of :data:`PROFILE_PARTS` wrapped in wall-clock timers (exclusive
-    times: a part that calls another is charged without it; the timers' own cost, about a
-    microsecond a call, lands in the parts). Returns the total, each part's seconds and
-    microseconds per step, and its share."""
-    from ..flow import singularities
+def profile_targets() -> list[tuple[object, str, str]]:
+    """(owner, attribute, part) of each function :func:`step_profile` times: each is defined
+    on its owner itself (a class's own ``__dict__`` or a module's global), none of them a
+    phase method that ``UnsteadyFlow.fused_applies`` checks by identity."""
     from ..sim import freeswim, model, record
 
+    return [(model.UnsteadyFlow, "set_shape", "body_matrices"),
+            (model.UnsteadyFlow, "place", "placement"),
+            (model.UnsteadyFlow, "_solve_fused", "fused_instant"),
+            (model.UnsteadyFlow, "solve", "solve_dispatch"),
+            (model, "panels_velocity_far", "far_field_kernel"),
+            (model, "blob_velocity", "blob_kernel"),
+            (model.UnsteadyFlow, "advance", "shed_convect"),
+            (freeswim.Swimmer, "deform", "deformation"),
+            (record.VehicleRecorder, "record", "recorders"),
+            (record.WorkRecorder, "record", "recorders"),
+            (record.SnapshotRecorder, "record", "recorders")]
+
+
+def _own(obj, name):
+    return obj.__dict__[name] if isinstance(obj, type) else getattr(obj, name)
+
+
+def step_profile(case=None) -> dict:
+    """Where a paper training case's wall time goes (issue [rl] 1, "what the profile shows in
+    the way"): one training case (bench.training_cases' first, fused path, compiled and warm;
+    ``case``: another callable instead) with the functions of :func:`profile_targets` wrapped
+    in wall-clock timers, restored afterwards whatever happens. Exclusive times: a part that
+    calls another is charged without it. The timers' own cost, about a microsecond a call,
+    lands partly in the parts and partly in their callers or "other"; ``calls`` counts every
+    call (set_shape's too when the shape has not changed and nothing is rebuilt), and
+    ``fused_handed_back`` the instants the fused call gave back to the phases. Returns the
+    total, each part's seconds, microseconds per step and share."""
+    from ..flow import singularities
+    from ..sim import model
+
+    case = case or training_case
     spent = dict.fromkeys(PROFILE_PARTS, 0.0)
     calls = dict.fromkeys(PROFILE_PARTS, 0)
+    handed_back = [0]
     stack: list[float] = []   # time charged to the callees of each open timer
 
     def timed(fn, part):
@@ -174,7 +204,10 @@ def step_profile() -> dict:
             t0 = time.perf_counter()
             stack.append(0.0)
             try:
-                return fn(*a, **k)
+                res = fn(*a, **k)
+                if part == "fused_instant" and res is None:
+                    handed_back[0] += 1
+                return res
             finally:
                 dt = time.perf_counter() - t0
                 inner = stack.pop()
@@ -184,26 +217,16 @@ def step_profile() -> dict:
                     stack[-1] += dt
         return wrapper
 
-    targets = [(model.UnsteadyFlow, "set_shape", "body_matrices"),
-               (model.UnsteadyFlow, "place", "placement"),
-               (model.UnsteadyFlow, "_solve_fused", "fused_instant"),
-               (model.UnsteadyFlow, "solve", "phase_fallback"),
-               (model, "panels_velocity_far", "far_field_kernel"),
-               (model, "blob_velocity", "blob_kernel"),
-               (model.UnsteadyFlow, "advance", "shed_convect"),
-               (freeswim.Swimmer, "deform", "deformation"),
-               (record.VehicleRecorder, "record", "recorders"),
-               (record.WorkRecorder, "record", "recorders"),
-               (record.SnapshotRecorder, "record", "recorders")]
-    assert singularities.blob_velocity is model.blob_velocity  # the one the step calls
-    saved = [(obj, name, obj.__dict__[name] if isinstance(obj, type) else getattr(obj, name))
-             for obj, name, _ in targets]
-    training_case()  # compiled and warm
+    targets = profile_targets()
+    if singularities.blob_velocity is not model.blob_velocity:  # the one the step calls
+        raise RuntimeError("sim.model's blob_velocity is not singularities'")
+    saved = [(obj, name, _own(obj, name)) for obj, name, _ in targets]
+    case()  # compiled and warm
     try:
         for (obj, name, part), (_, _, fn) in zip(targets, saved, strict=True):
             setattr(obj, name, timed(fn, part))
         t0 = time.perf_counter()
-        training_case()
+        case()
         total = time.perf_counter() - t0
     finally:
         for obj, name, fn in saved:
@@ -212,7 +235,8 @@ def step_profile() -> dict:
     n = calls["deformation"]  # one deformation a step
     return {"case": "paper training case (bench.training_cases' first), fused, warm",
             "steps": n, "total_s": total, "calls": {k: v for k, v in calls.items() if v},
-            "parts_s": spent, "parts_us_per_step": {k: 1e6 * v / n for k, v in spent.items()},
+            "fused_handed_back": handed_back[0], "parts_s": spent,
+            "parts_us_per_step": {k: 1e6 * v / max(n, 1) for k, v in spent.items()},
             "shares": {k: v / total for k, v in spent.items()}, "descriptions": PROFILE_PARTS}
 
 

@@ -178,8 +178,9 @@ def free_balance(n: int = 40, dt: float = 0.0025, t_end: float = 1.0,
         r, p = out.instant, out.instant.pose
         fx, fy, mom = out.extra["loads"]
         d = out.extra["drag"]
-        for k, v in (("t", out.t), ("power", span * surface_power(r, rho, u_ref)),
-                     ("pdef", deformation_power(r, rho, span, u_ref)),
+        be = sw.flow.backend
+        for k, v in (("t", out.t), ("power", span * surface_power(r, rho, u_ref, be)),
+                     ("pdef", deformation_power(r, rho, span, u_ref, be)),
                      ("ke", 0.5 * m * (p.u**2 + p.v**2) + 0.5 * inertia * p.omega**2),
                      ("rigid", fx * p.u + fy * p.v + mom * p.omega),
                      ("drag", d[0] * p.u + d[1] * p.v)):
