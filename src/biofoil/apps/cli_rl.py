@@ -27,10 +27,10 @@ def _seeds(text: str) -> tuple[int, ...]:
 @command
 def rl_train(out: Out, output: Path = typer.Option(..., "-o", "--output",
                                                    help="Output directory"),
-             steps: int = typer.Option(40_000, "--steps", help="Environment steps (actions) "
+             steps: int = typer.Option(100_000, "--steps", help="Environment steps (actions) "
                                        "per seed"),
              seeds: str = typer.Option("0,1,2", "--seeds", help="Comma-separated seeds"),
-             eval_every: int = typer.Option(5_000, "--eval-every", help="Steps between "
+             eval_every: int = typer.Option(10_000, "--eval-every", help="Steps between "
                                             "learning-curve rows (the policy flown on the "
                                             "evaluation arcs)"),
              envs: int | None = typer.Option(None, "--envs", help="Worker processes "
