@@ -448,3 +448,40 @@ def test_a_numeric_title_line_is_not_a_point(tmp_path):
     untitled = tmp_path / "c.dat"  # no title at all: the first line is a point
     untitled.write_text((tmp_path / "a.dat").read_text().split("\n", 1)[1])
     assert np.array_equal(dat_contour(untitled), ref)
+
+
+DEATH_PARENT = """import subprocess, sys, time
+code = ("import sys, time\\nfrom biofoil.studies.batch import watch_parent\\n"
+        "watch_parent(int(sys.argv[1]), period_s=600.0)\\nprint('ready', flush=True)\\n"
+        "time.sleep(600)\\n")
+import os
+child = subprocess.Popen([sys.executable, "-c", code, str(os.getpid())], stdout=subprocess.PIPE,
+                         text=True)
+child.stdout.readline()
+print(child.pid, flush=True)
+time.sleep(600)
+"""
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the parent-death signal is Linux's")
+def test_a_watching_worker_exits_at_once_when_its_parent_is_killed():
+    """batch.watch_parent arms the kernel's parent-death signal: with the polling watch set
+    to 10 minutes, the worker still exits within seconds of its parent's SIGKILL (in a
+    blocking sleep, which the signal interrupts)."""
+    proc = subprocess.Popen([sys.executable, "-c", DEATH_PARENT], stdout=subprocess.PIPE,
+                            text=True)
+    child = None
+    try:
+        child = int(proc.stdout.readline())
+        assert pid_alive(child)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+        deadline = time.time() + 5
+        while time.time() < deadline and pid_alive(child):
+            time.sleep(0.05)
+        assert not pid_alive(child), "the worker outlived its parent past the death signal"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        if child is not None and pid_alive(child):
+            os.kill(child, signal.SIGKILL)

@@ -133,17 +133,50 @@ def init_worker(ignore_sigint: bool = True, parent: int | None = None) -> None:
         _READY = True
 
 
+PARENT_DEATH_SIGNAL = signal.SIGUSR2
+"""The signal Linux sends a worker the moment its parent dies (:func:`watch_parent`)."""
+
+
+def _on_parent_death(parent: int) -> None:
+    """Linux: have the kernel send :data:`PARENT_DEATH_SIGNAL` when the parent dies
+    (prctl PR_SET_PDEATHSIG), handled by exiting once the parent id has changed (the
+    kernel also sends it when only the thread that started this process ends: the parent
+    is then alive and the signal is ignored). From the main thread only (signal handlers
+    live there); elsewhere, or without prctl, the polling watch alone serves."""
+    import ctypes
+    import sys
+    import threading
+
+    if (not sys.platform.startswith("linux")
+            or threading.current_thread() is not threading.main_thread()):
+        return
+
+    def handler(signum, frame):
+        if os.getppid() != parent:
+            os._exit(1)
+
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):  # pragma: no cover (no libc prctl)
+        return
+    signal.signal(PARENT_DEATH_SIGNAL, handler)
+    prctl(1, int(PARENT_DEATH_SIGNAL), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+
+
 def watch_parent(parent: int | None = None, period_s: float = 0.5) -> None:
     """Exit this (worker) process when its parent (process id ``parent``, given by the
     parent itself: a worker that starts after its parent died must not mistake its new
     parent for it; default: the current one) dies, even by SIGKILL, which the parent cannot
-    pass on: a daemon thread sees the parent id change (the orphan is re-parented) and ends
-    the process within ``period_s``. No worker outlives its parent."""
+    pass on. On Linux the kernel signals the death at once (:func:`_on_parent_death`; the
+    worker exits at its next Python instruction, after any compiled call in progress);
+    everywhere a daemon thread also sees the parent id change (the orphan is re-parented)
+    and ends the process within ``period_s``. No worker outlives its parent."""
     import threading
     import time
 
     parent = os.getppid() if parent is None else parent
-    if os.getppid() != parent:
+    _on_parent_death(parent)
+    if os.getppid() != parent:  # after arming the signal: a death in between is seen here
         os._exit(1)
 
     def watch():
