@@ -132,8 +132,8 @@ def segment_ground_speeds(path, V: float, C) -> np.ndarray:
     d = np.diff(np.asarray(path.waypoints, dtype=float), axis=0)
     out = []
     for dx, dy in d:
-        chi = math.atan2(dy, dx)
-        out.append(crab_rates(chi, V, C)[0] if holdable(chi, V, C) else float("nan"))
+        u_t, _, _, ok = crab_rates(math.atan2(dy, dx), V, C)
+        out.append(u_t if ok else float("nan"))
     return np.array(out)
 
 

@@ -17,6 +17,7 @@ given.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -82,27 +83,24 @@ def finished_ok(path: Path) -> bool:
 # The code that decides a study's results: a changed law or solver with the version unchanged
 # must not reuse the records made by the old one.
 CODE_PACKAGES = ("control", "sim", "flow", "body", "config", "defaults.py")
-_CODE_SHA256: str | None = None
 
 
+@functools.cache
 def code_fingerprint() -> str:
     """SHA-256 of the installed source files (``*.py``, sorted by path, each path and its
     bytes) of the packages that decide a result (:data:`CODE_PACKAGES`); computed once per
     process. A study keys its records on it, so a changed law flies its runs again."""
-    global _CODE_SHA256
-    if _CODE_SHA256 is None:
-        root = Path(__file__).resolve().parent.parent
-        files = []
-        for name in CODE_PACKAGES:
-            p = root / name
-            files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
-        h = hashlib.sha256()
-        for f in sorted(files, key=lambda f: f.relative_to(root).as_posix()):
-            h.update(f.relative_to(root).as_posix().encode() + b"\0")
-            h.update(f.read_bytes())
-            h.update(b"\0")
-        _CODE_SHA256 = h.hexdigest()
-    return _CODE_SHA256
+    root = Path(__file__).resolve().parent.parent
+    files = []
+    for name in CODE_PACKAGES:
+        p = root / name
+        files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
+    h = hashlib.sha256()
+    for f in sorted(files, key=lambda f: f.relative_to(root).as_posix()):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0")
+        h.update(f.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
 
 
 # --------------------------------------------------------------------------------------------

@@ -343,11 +343,9 @@ adds them when gymnasium is installed)."""
 
 def _extra(out: dict, quick: bool, note, only=EXTRA) -> None:
     from .bench_load import startup, threading_bench
-    from .bench_step import bench_fused
+    from .bench_step import bench_fused, step_profile
 
     if "fused" in only:
-        from .bench_step import step_profile
-
         note("fused step: training case and deforming step, fused / phases / NumPy")
         out["fused"] = bench_fused(quick)
         note("step profile: where a training case's time goes")
